@@ -1,0 +1,7 @@
+"""REST API (design.md §5): ``spinweb.api:app``, or :func:`create_app` for custom settings."""
+
+from .main import API_PREFIX, create_app
+
+app = create_app()
+
+__all__ = ["API_PREFIX", "app", "create_app"]

@@ -1,0 +1,43 @@
+"""The FastAPI application (``spinweb.api:app``), made by :func:`create_app`."""
+
+from __future__ import annotations
+
+from fastapi import FastAPI
+
+from spinweb import __version__
+from spinweb.settings import Settings, get_settings
+
+from . import errors
+from .deps import ApiKeyDep
+from .routers import analytical, budgets, flywheel, health
+
+API_PREFIX = "/api/v1"
+
+DESCRIPTION = """\
+Spin deployment of a square space web from a hub driven by a feedback torque.
+
+All quantities are SI (kg, m, s, rad, N, W, J). Bad input answers **422** with
+`{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}`, where `loc` is the path of the
+offending field in the request body and `msg` the rule it breaks.
+"""
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """A new app; ``settings`` default to :func:`spinweb.settings.get_settings`."""
+    settings = settings if settings is not None else get_settings()
+    app = FastAPI(
+        title="spinweb",
+        version=__version__,
+        description=DESCRIPTION,
+        docs_url="/docs",
+        redoc_url="/redoc",
+        openapi_url="/openapi.json",
+    )
+    app.state.settings = settings
+    errors.install(app)
+    app.include_router(health.router, prefix=API_PREFIX)
+    protected = [ApiKeyDep]
+    app.include_router(analytical.router, prefix=API_PREFIX, dependencies=protected)
+    app.include_router(budgets.router, prefix=API_PREFIX, dependencies=protected)
+    app.include_router(flywheel.router, prefix=API_PREFIX, dependencies=protected)
+    return app

@@ -1,0 +1,67 @@
+"""``POST /api/v1/analytical/simulate``: the analytical 3-DOF model (Eqs. 10-29)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Body, Query
+from fastapi.responses import Response
+from starlette.concurrency import run_in_threadpool
+
+from spinweb.schemas import (
+    FIG7_FREE,
+    FIG9_SPIN_UP,
+    FIG10_DROOP,
+    SimulateRequest,
+    SimulateResult,
+    service,
+)
+
+from ..deps import SettingsDep
+
+router = APIRouter(prefix="/analytical", tags=["analytical"])
+
+EXAMPLES = {
+    "fig10_droop": {
+        "summary": "Fig. 10: droop, 126 N m, pi/10 rad/s",
+        "value": FIG10_DROOP,
+    },
+    "fig7_free": {"summary": "Fig. 7: uncontrolled from pi/10 rad/s", "value": FIG7_FREE},
+    "fig9_spin_up": {"summary": "Fig. 9: spin-up to pi/10 over 75 s", "value": FIG9_SPIN_UP},
+}
+
+
+def _run(req: SimulateRequest, max_samples: int, max_t_end: float, fmt: str) -> Response:
+    result = service.simulate(req, max_samples=max_samples, max_t_end=max_t_end)
+    if fmt == "csv":
+        return Response(
+            result.to_csv(),
+            media_type="text/csv",
+            headers={"Content-Disposition": 'attachment; filename="simulation.csv"'},
+        )
+    return Response(service.dumps(service.result_dict(result)), media_type="application/json")
+
+
+@router.post(
+    "/simulate",
+    response_model=SimulateResult,
+    summary="Simulate a deployment with the analytical model",
+    responses={
+        200: {"content": {"text/csv": {}}, "description": "Result (JSON, or CSV series)."},
+        422: {"description": "Bad input; `loc` names the field, `msg` the rule."},
+    },
+)
+async def simulate(
+    req: Annotated[SimulateRequest, Body(openapi_examples=EXAMPLES)],
+    settings: SettingsDep,
+    format: Annotated[
+        Literal["json", "csv"],
+        Query(description="json: the whole result; csv: the time series, one row per sample."),
+    ] = "json",
+) -> Response:
+    """Arrays on the uniform grid of `samples` points over [0, t_end], `summary` and `warnings`.
+
+    The integration runs in a worker thread, so the API keeps answering meanwhile. A run that
+    the integrator could not finish still answers 200, with `status` < 0 and `message`.
+    """
+    return await run_in_threadpool(_run, req, settings.max_samples, settings.max_t_end, format)

@@ -1,0 +1,33 @@
+"""``POST /api/v1/flywheel``: size a counter-rotating disc (Eqs. 8, 9, 36)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Body
+from starlette.concurrency import run_in_threadpool
+
+from spinweb.schemas import FLYWHEEL_EXAMPLE, FlywheelRequest, FlywheelResult, service
+
+router = APIRouter(tags=["flywheel"])
+
+
+@router.post("/flywheel", response_model=FlywheelResult, summary="Flywheel sizing")
+async def flywheel(
+    req: Annotated[
+        FlywheelRequest,
+        Body(
+            openapi_examples={
+                "paper": {
+                    "summary": "Paper: Ti-6Al-4V, SF 1.3, r_f = 0.4 m, 35 mm, 0.25 rpm",
+                    "value": FLYWHEEL_EXAMPLE,
+                }
+            }
+        ),
+    ],
+) -> FlywheelResult:
+    """Allowable and required disc spin, least thickness, mass, inertia, energies, feasibility.
+
+    The web's inertia is J_s1 (Eq. 4) of `system`; the total angular momentum is zero.
+    """
+    return await run_in_threadpool(service.flywheel, req)

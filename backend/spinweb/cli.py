@@ -1,0 +1,186 @@
+"""The ``spinweb`` command (design.md §6).
+
+::
+
+    spinweb simulate REQ.json [-o OUT.json] [--csv OUT.csv]
+    spinweb budgets REQ.json [-o OUT.json]
+    spinweb flywheel REQ.json [-o OUT.json]
+    spinweb serve [--host 127.0.0.1] [--port 8000]
+    spinweb --version
+
+``REQ.json`` is the body of the matching REST request (``-`` reads stdin); it goes through the
+same schemas and checks as the API. The result JSON goes to ``-o FILE`` (stdout by default).
+
+Exit codes: 0 success; 1 the simulation did not reach ``t_end`` (the result is still written)
+or an unexpected error; 2 bad usage or bad input, one ``field.path: rule`` line per error on
+stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from spinweb import __version__
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+class _InputError(Exception):
+    """Bad input for the CLI: lines to print on stderr."""
+
+    def __init__(self, lines: Sequence[str]) -> None:
+        super().__init__("\n".join(lines))
+        self.lines = list(lines)
+
+
+def _read_json(path: str) -> Any:
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise _InputError([f"{path}: cannot read: {exc.strerror or exc}"]) from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise _InputError(
+            [f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"]
+        ) from None
+
+
+def _write(path: str | None, text: str) -> None:
+    if path is None or path == "-":
+        sys.stdout.write(text)
+        if not text.endswith("\n"):
+            sys.stdout.write("\n")
+        sys.stdout.flush()
+        return
+    Path(path).write_text(text if text.endswith("\n") else text + "\n", encoding="utf-8")
+
+
+def _parse(model: Any, path: str) -> Any:
+    from spinweb.schemas.errors import RequestInvalid, format_error
+    from spinweb.schemas.service import parse
+
+    try:
+        return parse(model, _read_json(path))
+    except RequestInvalid as exc:
+        raise _InputError([format_error(e) for e in exc.errors]) from None
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from spinweb.schemas import SimulateRequest
+    from spinweb.schemas.errors import RequestInvalid, format_error
+    from spinweb.schemas.service import dumps, result_dict, simulate
+    from spinweb.settings import get_settings
+
+    req = _parse(SimulateRequest, args.request)
+    settings = get_settings()
+    try:
+        result = simulate(req, max_samples=settings.max_samples, max_t_end=settings.max_t_end)
+    except RequestInvalid as exc:
+        raise _InputError([format_error(e) for e in exc.errors]) from None
+    _write(args.output, dumps(result_dict(result)))
+    if args.csv:
+        _write(args.csv, result.to_csv())
+    for warning in getattr(result, "warnings", []) or []:
+        print(f"warning: {warning}", file=sys.stderr)
+    if int(result.status) < 0:
+        print(f"error: the integration failed: {result.message}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _cmd_small(args: argparse.Namespace) -> int:
+    from spinweb.schemas import BudgetsRequest, FlywheelRequest, service
+    from spinweb.schemas.errors import RequestInvalid, format_error
+
+    model, run = {
+        "budgets": (BudgetsRequest, service.budgets),
+        "flywheel": (FlywheelRequest, service.flywheel),
+    }[args.command]
+    req = _parse(model, args.request)
+    try:
+        result = run(req)
+    except RequestInvalid as exc:
+        raise _InputError([format_error(e) for e in exc.errors]) from None
+    _write(args.output, service.dumps(result.model_dump(mode="json"), indent=2))
+    return EXIT_OK
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from spinweb.settings import get_settings
+
+    settings = get_settings()
+    uvicorn.run(
+        "spinweb.api:app",
+        host=args.host or settings.host,
+        port=args.port or settings.port,
+        log_level=args.log_level,
+    )
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``spinweb``."""
+    parser = argparse.ArgumentParser(
+        prog="spinweb",
+        description="Spin deployment of square space webs: analytical model, budgets, flywheel.",
+    )
+    parser.add_argument("--version", action="version", version=f"spinweb {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser(
+        "simulate",
+        help="run the analytical model (body of POST /api/v1/analytical/simulate)",
+        description="Run the analytical 3-DOF model on REQ (JSON, '-' for stdin).",
+    )
+    p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
+    p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
+    p.add_argument("--csv", metavar="OUT.csv", help="also write the time series as CSV")
+    p.set_defaults(func=_cmd_simulate)
+
+    for name, body in (("budgets", "POST /api/v1/budgets"), ("flywheel", "POST /api/v1/flywheel")):
+        p = sub.add_parser(name, help=f"{name} (body of {body})", description=f"{name} of REQ.")
+        p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
+        p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
+        p.set_defaults(func=_cmd_small)
+
+    p = sub.add_parser("serve", help="serve the REST API", description="Serve the REST API.")
+    p.add_argument("--host", default=None, help="bind address (default SPINWEB_HOST, 127.0.0.1)")
+    p.add_argument("--port", type=int, default=None, help="port (default SPINWEB_PORT, 8000)")
+    p.add_argument(
+        "--log-level",
+        default="info",
+        choices=["critical", "error", "warning", "info", "debug"],
+        help="uvicorn log level (default info)",
+    )
+    p.set_defaults(func=_cmd_serve)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``spinweb`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except _InputError as exc:
+        for line in exc.lines:
+            print(f"error: {line}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:
+        print(f"error: unexpected {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

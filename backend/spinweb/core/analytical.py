@@ -1,0 +1,479 @@
+"""Three-degree-of-freedom deployment of the coiled arms (Eqs. 10-29, design.md §2).
+
+Degrees of freedom: the hub rate ``omega_h``, the coiling angle ``phi`` (coiled phase) or the
+arm angle ``varphi`` (free phase), and, through Eq. 24, the deployed length ``L``. The arms
+trail the hub (``s = -1``), start at ``L_0`` (default ``0.01 H``) with ``phi_dot = 0``, and go
+through the phases
+
+* **held** - at the stowed stop ``L = L_0``, riding with the hub, until the coiled equations
+  with ``phi_dot = 0`` give an unwinding acceleration;
+* **coiled** - Eqs. 26-28, until ``phi`` reaches 0 (coil-off) or ``L`` falls back to ``L_0``;
+* **free** - Eqs. 10, 20, 21 with ``L = H``, until ``|varphi|`` passes ``pi/2`` (the arm wraps
+  back: coiled again with ``s = sign(varphi)``).
+
+Two arm models (``System.arm_model``):
+
+``"paper"``
+    The printed equations. Eqs. 21 and 28 weight the transverse balance by ``(a, b)``, which
+    makes the net transverse *force* on the arm vanish; with web mass on the arms the model
+    therefore does not conserve angular momentum.
+``"lagrange"``
+    The same kinematics with Lagrange's equations of its kinetic energy: the transverse
+    equations become moment balances weighted by ``(b, c)`` (``c`` from the arm's second
+    moment), and the still-coiled web mass rides on the hub. It conserves angular momentum
+    (with ``M = 0``) and energy. Both models are identical when ``m_w = 0``.
+
+The integrator is a compiled Dormand-Prince 5(4) pair with dense output and event location
+(:mod:`spinweb.core.analytical_kernels`).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import analytical_kernels as K
+from .control import Control
+from .errors import InvalidInput, finite, positive
+from .system import System
+
+MAX_SAMPLES = 100_001  # most output samples of one run
+MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
+MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
+DEFAULT_RTOL = 1e-9
+DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
+DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (design.md §3)
+ATOL_FRACTION = 1e-3  # absolute tolerance = rtol * ATOL_FRACTION * the component's scale
+
+#: Output series of a result, in column order, with their units.
+SERIES = {
+    "t": (K.O_T, "s"),
+    "arm_length": (K.O_L, "m"),
+    "alpha": (K.O_ALPHA, "rad"),
+    "omega_hub": (K.O_OMEGA, "rad/s"),
+    "omega_corner": (K.O_OMEGA_C, "rad/s"),
+    "torque": (K.O_TORQUE, "N m"),
+    "tension": (K.O_TENSION, "N"),
+    "power_hub": (K.O_POWER, "W"),
+    "energy_hub": (K.O_ENERGY, "J"),
+    "angular_momentum": (K.O_ANG_MOM, "kg m^2/s"),
+    "kinetic_energy": (K.O_KIN, "J"),
+    "coriolis_ratio": (K.O_CORIOLIS, "1"),
+    "inertial_ratio": (K.O_INERTIAL, "1"),
+    "phase": (K.O_PHASE, "0 held, 1 coiled, 2 free"),
+    "arm_speed": (K.O_L_DOT, "m/s"),
+    "omega_flywheel": (K.O_OMEGA_F, "rad/s"),
+    "power_flywheel": (K.O_POWER_F, "W"),
+}
+
+STATUS_MESSAGES = {
+    K.STATUS_OK: "The integration reached t_end.",
+    K.STATUS_MAX_STEPS: "Stopped: more than the allowed number of integrator steps.",
+    K.STATUS_STEP_TOO_SMALL: "Stopped: the step size fell below the time resolution.",
+    K.STATUS_NON_FINITE: "Stopped: the solution became non-finite.",
+    K.STATUS_SINGULAR: "Stopped: the equations of motion became singular.",
+}
+
+
+@dataclass
+class AnalyticalResult:
+    """Outcome of :func:`simulate`, in the manner of scipy's ``OdeResult``.
+
+    Attributes
+    ----------
+    status : int
+        0 reached ``t_end``; negative: stopped early (see ``message``).
+    message : str
+        Human-readable account of ``status``.
+    series : dict of str to ndarray
+        The time series on the uniform grid (keys of :data:`SERIES`); after an early stop
+        they hold only the samples computed.
+    summary : dict
+        Deployment time, extremes, energies and flags.
+    warnings : list of str
+        Broken model assumptions and failure modes (slack arm, hub reversal, coil-back,
+        Eq. 5 ratio below 1).
+    """
+
+    status: int
+    message: str
+    series: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    warnings: list[str] = field(default_factory=list)
+    inputs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """True when the integration reached ``t_end``."""
+        return self.status == 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: the series as lists (non-finite values as None)."""
+        out: dict[str, Any] = {name: _json_list(v) for name, v in self.series.items()}
+        out["summary"] = {k: _json_scalar(v) for k, v in self.summary.items()}
+        out["warnings"] = list(self.warnings)
+        out["status"] = self.status
+        out["success"] = self.success
+        out["message"] = self.message
+        out["units"] = {name: unit for name, (_, unit) in SERIES.items() if name in self.series}
+        return out
+
+    def to_csv(self) -> str:
+        """The series as CSV: a header row, then one row per sample."""
+        names = list(self.series)
+        buf = io.StringIO()
+        buf.write(",".join(names) + "\n")
+        data = np.column_stack([self.series[n] for n in names]) if names else np.empty((0, 0))
+        for rowv in data:
+            buf.write(",".join("" if not math.isfinite(v) else repr(float(v)) for v in rowv))
+            buf.write("\n")
+        return buf.getvalue()
+
+
+def _json_scalar(v: Any) -> Any:
+    if isinstance(v, bool | np.bool_):
+        return bool(v)
+    if isinstance(v, int | np.integer):
+        return int(v)
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(float(v)) else None
+    return v
+
+
+def _json_list(a: np.ndarray) -> list[float | None]:
+    arr = np.asarray(a, dtype=float)
+    mask = np.isfinite(arr)
+    return [float(x) if ok else None for x, ok in zip(arr.tolist(), mask.tolist(), strict=True)]
+
+
+def pack_system(
+    system: System,
+    omega_0: float,
+    initial_length: float,
+    flywheel_inertia: float | None = None,
+    flywheel_omega_0: float | None = None,
+) -> np.ndarray:
+    """The system as the parameter array of the kernels."""
+    P = np.zeros(K.P_SIZE)
+    P[K.P_RH] = system.hub_radius
+    P[K.P_H] = system.H
+    P[K.P_JH] = system.J_h
+    P[K.P_N] = system.arms
+    P[K.P_MW] = system.web_mass
+    P[K.P_MC] = system.corner_mass
+    P[K.P_MODEL] = K.MODEL_LAGRANGE if system.arm_model == "lagrange" else K.MODEL_PAPER
+    P[K.P_COILED_ON_HUB] = 1.0 if system.coiled_mass_on_hub else 0.0
+    P[K.P_L0] = initial_length
+    P[K.P_OMEGA0] = omega_0
+    P[K.P_DEPLOYED_FRACTION] = DEPLOYED_FRACTION
+    if flywheel_inertia is not None:
+        P[K.P_JF] = flywheel_inertia
+        if flywheel_omega_0 is None:
+            # zero total angular momentum at the start: J_f omega_f0 = -J_s0 omega_0 (Eq. 3)
+            flywheel_omega_0 = -system.inertia_stowed() * omega_0 / flywheel_inertia
+        P[K.P_WF0] = flywheel_omega_0
+    return P
+
+
+def initial_state(
+    system: System, control: Control, omega_0: float, initial_length: float
+) -> tuple[np.ndarray, int, int]:
+    """(y0, mode0, s0): arms trailing at L_0, phi_dot = 0; held if they would wind."""
+    s0 = -1
+    phi_0 = s0 * (system.H - initial_length) / system.hub_radius
+    y0 = np.array([omega_0, phi_0, 0.0, 0.0, 0.0])
+    return y0, K.COILED, s0
+
+
+def resolve_inputs(
+    system: System,
+    control: Control,
+    t_end: float,
+    omega_0: float | None,
+    initial_length: float | None,
+    samples: int,
+    rtol: float,
+) -> tuple[float, float, float, int, float]:
+    """Validate the run parameters; returns (t_end, omega_0, L_0, samples, rtol)."""
+    t_end = positive("simulation.t_end", t_end)
+    if t_end > MAX_T_END:
+        raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
+    if isinstance(samples, bool) or int(samples) != samples:
+        raise InvalidInput("simulation.samples", "must be an integer")
+    samples = int(samples)
+    if not 2 <= samples <= MAX_SAMPLES:
+        raise InvalidInput("simulation.samples", f"must be between 2 and {MAX_SAMPLES}")
+    rtol = positive("simulation.rtol", rtol)
+    if not 1e-13 <= rtol <= 1e-3:
+        raise InvalidInput("simulation.rtol", "must be between 1e-13 and 1e-3")
+    if omega_0 is None:
+        omega_0 = control.default_omega_0()
+        if omega_0 is None:
+            raise InvalidInput(
+                "simulation.omega_0", f"is required for the {control.law!r} control law"
+            )
+    omega_0 = finite("simulation.omega_0", omega_0)
+    if omega_0 < 0.0:
+        raise InvalidInput("simulation.omega_0", "must be 0 or greater (the hub spins at +z)")
+    if initial_length is None:
+        L0 = DEFAULT_INITIAL_FRACTION * system.H
+    else:
+        L0 = positive("simulation.initial_length", initial_length)
+        if L0 >= system.H:
+            raise InvalidInput(
+                "simulation.initial_length", f"must be smaller than the arm length H = {system.H:g} m"
+            )
+    return t_end, omega_0, L0, samples, rtol
+
+
+def simulate(
+    system: System,
+    control: Control,
+    t_end: float,
+    omega_0: float | None = None,
+    initial_length: float | None = None,
+    samples: int = 1001,
+    rtol: float = DEFAULT_RTOL,
+    flywheel_inertia: float | None = None,
+    flywheel_omega_0: float | None = None,
+    max_steps: int = MAX_STEPS,
+) -> AnalyticalResult:
+    """Simulate the arm deployment from ``t = 0`` to ``t_end``.
+
+    Parameters
+    ----------
+    system : System
+    control : Control
+    t_end : float
+        End time [s], in (0, MAX_T_END].
+    omega_0 : float, optional
+        Initial hub rate [rad/s], >= 0; defaults to ``omega_max`` (droop), 0 (spin_up), and
+        is required for the other laws.
+    initial_length : float, optional
+        Stowed length ``L_0`` [m]; defaults to ``0.01 H``.
+    samples : int
+        Points of the uniform output grid over ``[0, t_end]``.
+    rtol : float
+        Relative tolerance of the integrator.
+    flywheel_inertia : float, optional
+        ``J_f`` [kg m^2]; with it the result has ``omega_flywheel`` and ``power_flywheel``.
+    flywheel_omega_0 : float, optional
+        Initial flywheel rate [rad/s]; default: zero total angular momentum.
+
+    Returns
+    -------
+    AnalyticalResult
+    """
+    t_end, omega_0, L0, samples, rtol = resolve_inputs(
+        system, control, t_end, omega_0, initial_length, samples, rtol
+    )
+    if flywheel_inertia is not None:
+        flywheel_inertia = positive("flywheel.inertia", flywheel_inertia)
+    if flywheel_omega_0 is not None:
+        flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
+    P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
+    C = control.pack()
+    y0, mode0, s0 = initial_state(system, control, omega_0, L0)
+    t_grid = np.linspace(0.0, t_end, samples)
+    breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_end), dtype=float)
+    atol = tolerance_scales(system, control, omega_0, rtol)
+    out = np.full((samples, K.NOUT), np.nan)
+    info = np.zeros(K.I_SIZE)
+    n_out = run_kernel(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_steps, out, info)
+    return build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
+
+
+def tolerance_scales(system: System, control: Control, omega_0: float, rtol: float) -> np.ndarray:
+    """Absolute tolerances per state component: ``rtol * ATOL_FRACTION * scale``."""
+    w_scale = max(abs(omega_0), control.omega_max or 0.0, 1e-6)
+    if control.law in ("scheduled",) and control.torque:
+        w_scale = max(w_scale, 1e-3)
+    J0 = system.inertia_stowed()
+    e_scale = max(0.5 * J0 * w_scale * w_scale, 1e-9)
+    m_scale = max(J0 * w_scale, 1e-9)
+    q_scale = max(system.H / system.hub_radius, 1.0)
+    scales = np.array([w_scale, q_scale, w_scale, e_scale, m_scale])
+    return rtol * ATOL_FRACTION * scales
+
+
+def run_kernel(
+    y0: np.ndarray,
+    mode0: int,
+    s0: int,
+    P: np.ndarray,
+    C: np.ndarray,
+    t_end: float,
+    t_grid: np.ndarray,
+    breaks: np.ndarray,
+    rtol: float,
+    atol: np.ndarray,
+    max_steps: int,
+    out: np.ndarray,
+    info: np.ndarray,
+) -> int:
+    """Pick the initial phase (held if the arms would wind) and run the compiled integrator."""
+    work = np.zeros((9, 5))
+    acc = np.zeros(4)
+    mode = mode0
+    if K.release_value_jit(0.0, y0, s0, False, P, C, work, acc) > 0.0:
+        mode = K.HELD
+    return int(
+        K.integrate_jit(
+            y0, mode, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+        )
+    )
+
+
+def _nan_to_none(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def build_result(
+    system: System,
+    control: Control,
+    omega_0: float,
+    L0: float,
+    t_end: float,
+    out: np.ndarray,
+    info: np.ndarray,
+    flywheel_inertia: float | None,
+) -> AnalyticalResult:
+    """Series, summary and warnings from the kernel's output."""
+    status = int(info[K.I_STATUS])
+    series: dict[str, np.ndarray] = {}
+    for name, (col, _) in SERIES.items():
+        if name in ("omega_flywheel", "power_flywheel") and flywheel_inertia is None:
+            continue
+        series[name] = out[:, col].copy()
+    t = series["t"]
+    L = series["arm_length"]
+    w = series["omega_hub"]
+    M = series["torque"]
+    N = series["tension"]
+    P_h = series["power_hub"]
+    H = system.H
+
+    def peak(a: np.ndarray) -> float:
+        return float(np.nanmax(np.abs(a))) if a.size else math.nan
+
+    t_dep = info[K.I_T_DEPLOYED]
+    omega_min = min(float(np.min(w)) if w.size else math.inf, info[K.I_OMEGA_MIN])
+    summary: dict[str, Any] = {
+        "t_deployed": _nan_to_none(t_dep),
+        "deployed_fraction": DEPLOYED_FRACTION,
+        "t_coil_off": _nan_to_none(info[K.I_T_COILOFF]),
+        "omega_hub_min": omega_min,
+        "omega_hub_final": float(w[-1]) if w.size else None,
+        "arm_length_final": float(L[-1]) if L.size else None,
+        "arm_length_max": float(np.max(L)) if L.size else None,
+        "alpha_final": float(series["alpha"][-1]) if L.size else None,
+        "torque_peak": max(peak(M), info[K.I_TORQUE_PEAK]),
+        "power_hub_peak": max(peak(P_h), info[K.I_POWER_PEAK]),
+        "energy_hub": float(series["energy_hub"][-1]) if t.size else 0.0,
+        "tension_min": float(info[K.I_TENSION_MIN]) if math.isfinite(info[K.I_TENSION_MIN]) else None,
+        "tension_max": float(np.max(N)) if N.size else None,
+        "angular_momentum_initial": float(series["angular_momentum"][0]) if t.size else None,
+        "angular_momentum_final": float(series["angular_momentum"][-1]) if t.size else None,
+        "kinetic_energy_initial": float(series["kinetic_energy"][0]) if t.size else None,
+        "kinetic_energy_final": float(series["kinetic_energy"][-1]) if t.size else None,
+        "hub_reversed": bool(info[K.I_N_REVERSAL] > 0),
+        "t_hub_reversal": _nan_to_none(info[K.I_T_REVERSAL]),
+        "coiled_back": bool(info[K.I_N_COILBACK] > 0),
+        "t_coil_back": _nan_to_none(info[K.I_T_COILBACK]),
+        "slack": bool(math.isfinite(info[K.I_TENSION_MIN]) and info[K.I_TENSION_MIN] < 0.0),
+        "t_torque_off": _nan_to_none(info[K.I_T_SCHED_OFF]),
+        "coriolis_ratio_min": None,
+        "inertial_ratio_min": None,
+        "steps": int(info[K.I_NSTEPS]),
+        "rejected_steps": int(info[K.I_NREJECT]),
+        "function_evaluations": int(info[K.I_NFEV]),
+        "t_reached": float(info[K.I_T_REACHED]),
+    }
+    if flywheel_inertia is not None:
+        wf = series["omega_flywheel"]
+        summary["power_flywheel_peak"] = peak(series["power_flywheel"])
+        summary["omega_flywheel_initial"] = float(wf[0]) if wf.size else None
+        summary["omega_flywheel_final"] = float(wf[-1]) if wf.size else None
+        summary["omega_flywheel_peak"] = peak(wf)
+    else:
+        summary["power_flywheel_peak"] = None
+    cor = series["coriolis_ratio"]
+    if np.isfinite(cor).any():
+        summary["coriolis_ratio_min"] = float(np.nanmin(cor))
+    ine = series["inertial_ratio"]
+    if np.isfinite(ine).any():
+        summary["inertial_ratio_min"] = float(np.nanmin(ine))
+
+    warnings: list[str] = []
+    if summary["slack"]:
+        warnings.append(
+            f"slack arm: the tension N falls to {info[K.I_TENSION_MIN]:.4g} N < 0 at "
+            f"t = {info[K.I_T_TENSION_MIN]:.4g} s; the straight-arm assumption is broken there"
+        )
+    if summary["hub_reversed"]:
+        warnings.append(
+            f"hub reversal: omega_h changes sign at t = {info[K.I_T_REVERSAL]:.4g} s"
+        )
+    if summary["coiled_back"]:
+        warnings.append(
+            f"coil-back: the arms wind back onto the hub at t = {info[K.I_T_COILBACK]:.4g} s"
+        )
+    below = np.isfinite(cor) & (cor < 1.0)
+    if below.any():
+        tb = t[below]
+        warnings.append(
+            "Eq. 5: the Coriolis ratio omega L / (2 dL/dt) is below 1 "
+            f"(min {np.nanmin(cor):.3g}) between t = {tb[0]:.4g} s and {tb[-1]:.4g} s; "
+            "Coriolis forces rival the centrifugal force there"
+        )
+    if status != 0:
+        warnings.append(STATUS_MESSAGES.get(status, "Stopped early."))
+    elif math.isnan(t_dep):
+        warnings.append(
+            f"not deployed: L never reaches {DEPLOYED_FRACTION:g} H = {DEPLOYED_FRACTION * H:.4g} m "
+            f"by t = {t_end:g} s"
+        )
+    message = STATUS_MESSAGES.get(status, "Stopped early.")
+    if status != 0:
+        message += f" Reached t = {info[K.I_T_REACHED]:.6g} s of {t_end:g} s."
+    inputs = {
+        "system": system.as_dict(),
+        "control": control.as_dict(),
+        "omega_0": omega_0,
+        "initial_length": L0,
+        "t_end": t_end,
+    }
+    return AnalyticalResult(
+        status=status,
+        message=message,
+        series=series,
+        summary=summary,
+        warnings=warnings,
+        inputs=inputs,
+    )
+
+
+def simulate_request(request: Mapping[str, Any]) -> AnalyticalResult:
+    """Run a request dict shaped as the REST body of design.md §5 (already validated)."""
+    sys_d = dict(request["system"])
+    ctl_d = dict(request["control"])
+    sim = dict(request.get("simulation") or {})
+    fly = request.get("flywheel") or {}
+    system = System(**sys_d)
+    control = Control(**ctl_d)
+    return simulate(
+        system,
+        control,
+        t_end=sim.get("t_end", 300.0),
+        omega_0=sim.get("omega_0"),
+        initial_length=sim.get("initial_length"),
+        samples=sim.get("samples", 1001),
+        rtol=sim.get("rtol", DEFAULT_RTOL),
+        flywheel_inertia=fly.get("inertia"),
+        flywheel_omega_0=fly.get("omega_0"),
+    )

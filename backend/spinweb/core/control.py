@@ -1,0 +1,183 @@
+"""Hub control laws (design.md §2).
+
+=============  =========================================  ===================================
+law            parameters                                 torque on the hub
+=============  =========================================  ===================================
+``none``       --                                         0 (free deployment)
+``droop``      ``torque_max``, ``omega_max``, ``off_time``  ``M_max (1 - omega_h/omega_max)`` (Eq. 7),
+                                                          0 after ``off_time``
+``spin_up``    ``omega_max``, ``ramp_time``                 omega_h prescribed: 0 -> omega_max
+                                                          linearly over ``ramp_time``, then held;
+                                                          the torque is what that takes
+``scheduled``  ``torque``, ``until_fraction``               constant until L first reaches
+                                                          ``until_fraction * H``, then 0
+=============  =========================================  ===================================
+
+The laws are packed into a float array for the compiled integrator (:meth:`Control.pack`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InvalidInput, finite, positive
+
+LAWS = ("none", "droop", "spin_up", "scheduled")
+
+LAW_NONE = 0
+LAW_DROOP = 1
+LAW_SPIN_UP = 2
+LAW_SCHEDULED = 3
+
+# indices into the packed control array
+C_LAW = 0
+C_TORQUE_MAX = 1
+C_OMEGA_MAX = 2
+C_OFF_TIME = 3
+C_RAMP_TIME = 4
+C_TORQUE = 5
+C_UNTIL_FRACTION = 6
+C_SIZE = 7
+
+
+@dataclass(frozen=True)
+class Control:
+    """A control law and its parameters (SI: N m, rad/s, s).
+
+    Parameters
+    ----------
+    law : {"none", "droop", "spin_up", "scheduled"}
+    torque_max : float, optional
+        ``M_max`` [N m] of the droop law (Eq. 7), >= 0.
+    omega_max : float, optional
+        ``omega_max`` [rad/s] of ``droop`` (> 0) and ``spin_up`` (>= 0).
+    off_time : float, optional
+        ``droop`` only: time [s] after which the torque is 0; ``None`` never.
+    ramp_time : float, optional
+        ``spin_up`` only: duration [s] of the linear ramp, > 0.
+    torque : float, optional
+        ``scheduled`` only: the constant torque [N m].
+    until_fraction : float, optional
+        ``scheduled`` only: the torque stops when ``L`` first reaches this fraction of H,
+        in (0, 1].
+    """
+
+    law: str = "none"
+    torque_max: float | None = None
+    omega_max: float | None = None
+    off_time: float | None = None
+    ramp_time: float | None = None
+    torque: float | None = None
+    until_fraction: float | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.law not in LAWS:
+            raise InvalidInput("law", f"must be one of {', '.join(LAWS)}")
+
+        def need(name: str) -> float:
+            value = getattr(self, name)
+            if value is None:
+                raise InvalidInput(name, f"is required for the {self.law!r} law")
+            return finite(name, value)
+
+        if self.law == "droop":
+            tm = need("torque_max")
+            if tm < 0.0:
+                raise InvalidInput("torque_max", "must be 0 or greater")
+            set_(self, "torque_max", tm)
+            set_(self, "omega_max", positive("omega_max", need("omega_max")))
+            if self.off_time is not None:
+                off = finite("off_time", self.off_time)
+                if off < 0.0:
+                    raise InvalidInput("off_time", "must be 0 or greater")
+                set_(self, "off_time", off)
+        elif self.law == "spin_up":
+            om = need("omega_max")
+            if om < 0.0:
+                raise InvalidInput("omega_max", "must be 0 or greater")
+            set_(self, "omega_max", om)
+            set_(self, "ramp_time", positive("ramp_time", need("ramp_time")))
+        elif self.law == "scheduled":
+            set_(self, "torque", need("torque"))
+            frac = need("until_fraction")
+            if not 0.0 < frac <= 1.0:
+                raise InvalidInput("until_fraction", "must be in (0, 1]")
+            set_(self, "until_fraction", frac)
+
+    @property
+    def code(self) -> int:
+        """Integer code of the law for the compiled kernels."""
+        return LAWS.index(self.law)
+
+    @property
+    def prescribes_rate(self) -> bool:
+        """True when the hub rate is prescribed and the torque is an output."""
+        return self.law == "spin_up"
+
+    def default_omega_0(self) -> float | None:
+        """``omega_0`` when the request leaves it out: omega_max (droop), 0 (spin_up)."""
+        if self.law == "droop":
+            return self.omega_max
+        if self.law == "spin_up":
+            return 0.0
+        return None
+
+    def breakpoints(self) -> list[float]:
+        """Times at which the law is discontinuous (the integrator stops there)."""
+        if self.law == "droop" and self.off_time is not None:
+            return [float(self.off_time)]
+        if self.law == "spin_up":
+            return [float(self.ramp_time)]  # type: ignore[arg-type]
+        return []
+
+    def pack(self) -> np.ndarray:
+        """The law as a float64 array for the compiled integrator."""
+        c = np.zeros(C_SIZE)
+        c[C_LAW] = self.code
+        c[C_TORQUE_MAX] = self.torque_max or 0.0
+        c[C_OMEGA_MAX] = self.omega_max or 0.0
+        c[C_OFF_TIME] = math.inf if self.off_time is None else self.off_time
+        c[C_RAMP_TIME] = self.ramp_time or 1.0
+        c[C_TORQUE] = self.torque or 0.0
+        c[C_UNTIL_FRACTION] = self.until_fraction or 1.0
+        return c
+
+    def torque_at(self, t: float, omega_h: float, switched_off: bool = False) -> float:
+        """Torque [N m] of a torque law at time ``t`` and hub rate ``omega_h``.
+
+        ``switched_off`` is the state of the ``scheduled`` law (L has reached its fraction).
+        Not defined for ``spin_up`` (the torque there is an output of the dynamics).
+        """
+        if self.law == "none":
+            return 0.0
+        if self.law == "droop":
+            if self.off_time is not None and t >= self.off_time:
+                return 0.0
+            return float(self.torque_max) * (1.0 - omega_h / float(self.omega_max))  # type: ignore[arg-type]
+        if self.law == "scheduled":
+            return 0.0 if switched_off else float(self.torque)  # type: ignore[arg-type]
+        raise ValueError("spin_up prescribes the hub rate; its torque is an output")
+
+    def rate_at(self, t: float) -> tuple[float, float]:
+        """``spin_up`` only: prescribed (omega_h [rad/s], d omega_h/dt [rad/s^2]) at ``t``."""
+        om = float(self.omega_max)  # type: ignore[arg-type]
+        ramp = float(self.ramp_time)  # type: ignore[arg-type]
+        if t < ramp:
+            return om * t / ramp, om / ramp
+        return om, 0.0
+
+    def as_dict(self) -> dict[str, object]:
+        """Inputs as a plain dict (JSON-ready)."""
+        return {
+            "law": self.law,
+            "torque_max": self.torque_max,
+            "omega_max": self.omega_max,
+            "off_time": self.off_time,
+            "ramp_time": self.ramp_time,
+            "torque": self.torque,
+            "until_fraction": self.until_fraction,
+        }

@@ -1,0 +1,61 @@
+"""Pydantic request and response models (units in every field description).
+
+``spinweb.schemas.service`` turns a validated request into a result through ``spinweb.core``;
+the REST API and the CLI share it, and so share one error format
+(:mod:`spinweb.schemas.errors`).
+"""
+
+from .analytical import (
+    FIG7_FREE,
+    FIG9_SPIN_UP,
+    FIG10_DROOP,
+    SimulateRequest,
+    SimulateResult,
+    SimulateSummary,
+    SimulationFlywheel,
+    SimulationParams,
+)
+from .budgets import BUDGET_EXAMPLE, BudgetsRequest, BudgetsResult
+from .common import MAX_SAMPLES, MAX_T_END
+from .control import (
+    LAWS,
+    ControlSpec,
+    DroopControl,
+    NoControl,
+    ScheduledControl,
+    SpinUpControl,
+)
+from .errors import RequestInvalid
+from .flywheel import FLYWHEEL_EXAMPLE, TI_6AL_4V, FlywheelRequest, FlywheelResult, MaterialSpec
+from .system import BUDGET_SYSTEM, PAPER_SYSTEM, SystemSpec
+
+__all__ = [
+    "BUDGET_EXAMPLE",
+    "BUDGET_SYSTEM",
+    "FIG7_FREE",
+    "FIG9_SPIN_UP",
+    "FIG10_DROOP",
+    "FLYWHEEL_EXAMPLE",
+    "LAWS",
+    "MAX_SAMPLES",
+    "MAX_T_END",
+    "PAPER_SYSTEM",
+    "TI_6AL_4V",
+    "BudgetsRequest",
+    "BudgetsResult",
+    "ControlSpec",
+    "DroopControl",
+    "FlywheelRequest",
+    "FlywheelResult",
+    "MaterialSpec",
+    "NoControl",
+    "RequestInvalid",
+    "ScheduledControl",
+    "SimulateRequest",
+    "SimulateResult",
+    "SimulateSummary",
+    "SimulationFlywheel",
+    "SimulationParams",
+    "SpinUpControl",
+    "SystemSpec",
+]
