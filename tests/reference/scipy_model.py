@@ -129,7 +129,9 @@ def lagrange_equations() -> dict[str, Any]:
 
     Returns a dict with, per phase ("coiled", "free"), the mass matrix ``Mq`` and the
     right-hand side ``f`` of ``Mq @ [domega/dt, q''] = f + [M, 0]`` (q = phi or psi), as SymPy
-    expressions and as lambdified functions of ``(w, q, qd, s, J_h, n, r, H, m_c, m_w)``.
+    expressions and as lambdified functions of ``(w, x, qd, s, J_h, n, r, H, m_c, m_w)``
+    with ``x = L`` (coiled; the coiled expressions are written in L, phi = s (H - L)/r) or
+    ``x = psi`` (free).
     """
     t = sp.Symbol("t")
     l, Ls = sp.symbols("l L", positive=True)
@@ -161,16 +163,23 @@ def lagrange_equations() -> dict[str, Any]:
             out.append(sp.expand(e))
         Mq, b = sp.linear_eq_to_matrix(out, [wd, qdd])  # Mq x = b  (EOM with Q = 0)
         # with generalized forces Q = (M, 0): Mq x = b + Q
-        Mq = Mq.applyfunc(lambda x: sp.factor(x.subs(s**2, 1)))
-        b = b.applyfunc(lambda x: sp.factor(sp.expand(x).subs(s**3, s).subs(s**2, 1)))
         return Mq, b
+
+    def in_terms_of_L(e: sp.Expr) -> sp.Expr:
+        # coiled: write phi = s (H - L)/r (s = +-1) so that nothing cancels for L << H
+        e = sp.expand(e.subs(q, s * (H - Ls) / r))
+        for k in range(8, 1, -1):
+            e = e.subs(s**k, s ** (k % 2))
+        return sp.factor(sp.expand(e))
 
     # coiled: L = H - r s phi
     L_c = H - r * s * qf
-    T_c = sp.Rational(1, 2) * J_tot * sp.diff(th, t) ** 2 + sp.Rational(1, 2) * n * I2.subs(
-        Ls, L_c
-    ) * (sp.diff(th, t) + sp.diff(qf, t)) ** 2
+    T_c = (
+        sp.Rational(1, 2) * J_tot * sp.diff(th, t) ** 2
+        + sp.Rational(1, 2) * n * I2.subs(Ls, L_c) * (sp.diff(th, t) + sp.diff(qf, t)) ** 2
+    )
     Mq_c, f_c = derive(T_c)
+    Mq_c, f_c = Mq_c.applyfunc(in_terms_of_L), f_c.applyfunc(in_terms_of_L)
 
     # free: L = H
     wa = sp.diff(th, t) + sp.diff(qf, t)
@@ -182,13 +191,15 @@ def lagrange_equations() -> dict[str, Any]:
     )
     Mq_f, f_f = derive(T_f)
 
-    args = (w, q, qd, s, J_h, n, r, H, m_c, m_w)
+    # x is the arm length L (coiled) or the angle psi (free)
+    args_c = (w, Ls, qd, s, J_h, n, r, H, m_c, m_w)
+    args_f = (w, q, qd, s, J_h, n, r, H, m_c, m_w)
     res: dict[str, Any] = {
         "symbols": {"A": sp.factor(A), "S1": sp.factor(S1), "I2": sp.factor(I2)},
         "coiled": {"Mq": Mq_c, "f": f_c},
         "free": {"Mq": Mq_f, "f": f_f},
     }
-    for ph in ("coiled", "free"):
+    for ph, args in (("coiled", args_c), ("free", args_f)):
         res[ph]["Mq_fn"] = sp.lambdify(args, res[ph]["Mq"].tolist(), modules="math")
         res[ph]["f_fn"] = sp.lambdify(args, res[ph]["f"].tolist(), modules="math")
     return res
@@ -258,7 +269,8 @@ class _Model:
                 rhs = np.array([0.0, tension[1], -a * r * w * w * sn])
                 return R, rhs
             key = "free"
-        args = (w, q, qd, s, *p.args())
+        x = L if phase == COILED else q
+        args = (w, x, qd, s, *p.args())
         Mq = self.lag[key]["Mq_fn"](*args)
         f = self.lag[key]["f_fn"](*args)
         R = np.array(
@@ -336,11 +348,16 @@ def simulate_reference(
     rtol: float = 1e-11,
     atol: float = 1e-12,
     method: str = "DOP853",
+    return_events: bool = False,
 ) -> dict[str, np.ndarray]:
     """Integrate the analytical model with SciPy; see the module docstring.
 
     Returns arrays sampled on ``t_eval``: t, omega_hub, arm_length, alpha, tension, torque,
     omega_corner, angular_momentum, kinetic_energy, phase (0 held, 1 coiled, 2 free).
+    With ``return_events`` also ``event_t`` and ``event_kind`` (str: coiled_off, stowed,
+    release, wrap, schedule, breakpoint) and, per event, the angular momentum and kinetic
+    energy just before (``event_mom_before``, ``event_ke_before``) and just after
+    (``event_mom_after``, ``event_ke_after``) it.
     """
     p = _Params(system)
     law = _Law(control)
@@ -373,6 +390,13 @@ def simulate_reference(
         phase, y = HELD, np.array([w0])
 
     segments: list[tuple[float, float, Any, int, float, dict[str, bool]]] = []
+    log: list[tuple[float, str, float, float, float, float]] = []
+
+    def invariants(ph: int, sg: float, yy: np.ndarray) -> tuple[float, float]:
+        if ph == HELD:
+            return model.momentum_energy(HELD, sg, float(yy[0]), 0.0, 0.0)
+        return model.momentum_energy(ph, sg, float(yy[0]), float(yy[1]), float(yy[2]))
+
     t = 0.0
     guard = 0
     while t < t_end:
@@ -381,6 +405,11 @@ def simulate_reference(
             raise RuntimeError("too many phase changes")
         t_stop = next((b for b in bps if b > t), t_end)
         mode = mode_at(t, switched_off)
+        if phase == HELD and t > 0.0 and model.held_accel(s, t, float(y[0]), mode)[4] > 0.0:
+            # the law changed at a breakpoint (e.g. end of the ramp) and now pulls the arm off
+            mb = invariants(HELD, s, y)
+            phase, y = COILED, np.array([float(y[0]), model.held_phi(s), 0.0])
+            log.append((t, "release", *mb, *invariants(COILED, s, y)))
         sched_active = law.law == "scheduled" and not switched_off
         L_sched = law.until_fraction * p.H
 
@@ -414,7 +443,7 @@ def simulate_reference(
             events, names = [ev_off, ev_stop], ["coiled_off", "stowed"]
             if sched_active:
 
-                def ev_sched(tt, yy, s=s):
+                def ev_sched(tt, yy, s=s, L_sched=L_sched):
                     return (p.H - p.r * s * yy[1]) - L_sched
 
                 ev_sched.terminal, ev_sched.direction = True, 0.0
@@ -450,6 +479,9 @@ def simulate_reference(
         t = t_new
         if sol.status != 1:
             y = y_new
+            if t < t_end:
+                mb = invariants(phase, s, y)
+                log.append((t, "breakpoint", *mb, *mb))
             continue
         fired = [
             names[i]
@@ -459,6 +491,8 @@ def simulate_reference(
         if law.prescribed and phase != HELD:
             y_new[0] = model.prescribed(t, mode)[0]
         y = y_new
+        before = invariants(phase, s, y_new)
+        phase_before = phase
         if "schedule" in fired:
             switched_off = True
         if "coiled_off" in fired:
@@ -477,6 +511,10 @@ def simulate_reference(
         elif "wrap" in fired:
             s = 1.0 if y_new[1] > 0.0 else -1.0
             phase, y = COILED, np.array([y_new[0], 0.0, y_new[2]])
+        kinds = [k for k in ("schedule", "coiled_off", "stowed", "release", "wrap") if k in fired]
+        if "stowed" in fired and phase == COILED and phase_before == COILED:
+            kinds.append("release")
+        log.append((t, "+".join(kinds), *before, *invariants(phase, s, y)))
 
     # ---- sampling --------------------------------------------------------------------
     keys = (
@@ -530,6 +568,13 @@ def simulate_reference(
             out["phase"][i] = ph
             done[i] = True
     out["t"] = t_eval.copy()
+    if return_events:
+        out["event_t"] = np.array([e[0] for e in log], float)
+        out["event_kind"] = np.array([e[1] for e in log], dtype=object)
+        for j, key in enumerate(
+            ("event_mom_before", "event_ke_before", "event_mom_after", "event_ke_after")
+        ):
+            out[key] = np.array([e[2 + j] for e in log], float)
     return out
 
 

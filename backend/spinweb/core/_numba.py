@@ -20,7 +20,7 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     except OSError:  # pragma: no cover - read-only home: numba falls back to __pycache__
         pass
 
-import numba  # noqa: E402
+import numba
 
 njit = numba.njit
 

@@ -48,6 +48,7 @@ MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
 DEFAULT_RTOL = 1e-9
 DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
 DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (design.md §3)
+NOT_JUDGED = np.zeros(K.K_SIZE)  # criteria array of a plain run
 ATOL_FRACTION = 1e-3  # absolute tolerance = rtol * ATOL_FRACTION * the component's scale
 
 #: Output series of a result, in column order, with their units.
@@ -69,6 +70,8 @@ SERIES = {
     "arm_speed": (K.O_L_DOT, "m/s"),
     "omega_flywheel": (K.O_OMEGA_F, "rad/s"),
     "power_flywheel": (K.O_POWER_F, "W"),
+    "power_motor": (K.O_POWER_M, "W"),
+    "energy_motor": (K.O_ENERGY_M, "J"),
 }
 
 STATUS_MESSAGES = {
@@ -186,7 +189,7 @@ def initial_state(
     """(y0, mode0, s0): arms trailing at L_0, phi_dot = 0; held if they would wind."""
     s0 = -1
     phi_0 = s0 * (system.H - initial_length) / system.hub_radius
-    y0 = np.array([omega_0, phi_0, 0.0, 0.0, 0.0])
+    y0 = np.array([omega_0, phi_0, 0.0, 0.0, 0.0, 0.0])
     return y0, K.COILED, s0
 
 
@@ -226,7 +229,8 @@ def resolve_inputs(
         L0 = positive("simulation.initial_length", initial_length)
         if L0 >= system.H:
             raise InvalidInput(
-                "simulation.initial_length", f"must be smaller than the arm length H = {system.H:g} m"
+                "simulation.initial_length",
+                f"must be smaller than the arm length H = {system.H:g} m",
             )
     return t_end, omega_0, L0, samples, rtol
 
@@ -284,7 +288,9 @@ def simulate(
     atol = tolerance_scales(system, control, omega_0, rtol)
     out = np.full((samples, K.NOUT), np.nan)
     info = np.zeros(K.I_SIZE)
-    n_out = run_kernel(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_steps, out, info)
+    n_out = run_kernel(
+        y0, mode0, s0, P, C, NOT_JUDGED, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+    )
     return build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
 
 
@@ -297,7 +303,7 @@ def tolerance_scales(system: System, control: Control, omega_0: float, rtol: flo
     e_scale = max(0.5 * J0 * w_scale * w_scale, 1e-9)
     m_scale = max(J0 * w_scale, 1e-9)
     q_scale = max(system.H / system.hub_radius, 1.0)
-    scales = np.array([w_scale, q_scale, w_scale, e_scale, m_scale])
+    scales = np.array([w_scale, q_scale, w_scale, e_scale, m_scale, e_scale])
     return rtol * ATOL_FRACTION * scales
 
 
@@ -307,6 +313,7 @@ def run_kernel(
     s0: int,
     P: np.ndarray,
     C: np.ndarray,
+    Kc: np.ndarray,
     t_end: float,
     t_grid: np.ndarray,
     breaks: np.ndarray,
@@ -317,14 +324,10 @@ def run_kernel(
     info: np.ndarray,
 ) -> int:
     """Pick the initial phase (held if the arms would wind) and run the compiled integrator."""
-    work = np.zeros((9, 5))
-    acc = np.zeros(4)
-    mode = mode0
-    if K.release_value_jit(0.0, y0, s0, False, P, C, work, acc) > 0.0:
-        mode = K.HELD
+    mode = K.initial_mode_jit(y0, mode0, s0, P, C)
     return int(
         K.integrate_jit(
-            y0, mode, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+            y0, mode, s0, P, C, Kc, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
         )
     )
 
@@ -375,7 +378,9 @@ def build_result(
         "torque_peak": max(peak(M), info[K.I_TORQUE_PEAK]),
         "power_hub_peak": max(peak(P_h), info[K.I_POWER_PEAK]),
         "energy_hub": float(series["energy_hub"][-1]) if t.size else 0.0,
-        "tension_min": float(info[K.I_TENSION_MIN]) if math.isfinite(info[K.I_TENSION_MIN]) else None,
+        "tension_min": float(info[K.I_TENSION_MIN])
+        if math.isfinite(info[K.I_TENSION_MIN])
+        else None,
         "tension_max": float(np.max(N)) if N.size else None,
         "angular_momentum_initial": float(series["angular_momentum"][0]) if t.size else None,
         "angular_momentum_final": float(series["angular_momentum"][-1]) if t.size else None,
@@ -416,9 +421,7 @@ def build_result(
             f"t = {info[K.I_T_TENSION_MIN]:.4g} s; the straight-arm assumption is broken there"
         )
     if summary["hub_reversed"]:
-        warnings.append(
-            f"hub reversal: omega_h changes sign at t = {info[K.I_T_REVERSAL]:.4g} s"
-        )
+        warnings.append(f"hub reversal: omega_h changes sign at t = {info[K.I_T_REVERSAL]:.4g} s")
     if summary["coiled_back"]:
         warnings.append(
             f"coil-back: the arms wind back onto the hub at t = {info[K.I_T_COILBACK]:.4g} s"
@@ -435,7 +438,8 @@ def build_result(
         warnings.append(STATUS_MESSAGES.get(status, "Stopped early."))
     elif math.isnan(t_dep):
         warnings.append(
-            f"not deployed: L never reaches {DEPLOYED_FRACTION:g} H = {DEPLOYED_FRACTION * H:.4g} m "
+            f"not deployed: L never reaches {DEPLOYED_FRACTION:g} H = "
+            f"{DEPLOYED_FRACTION * H:.4g} m "
             f"by t = {t_end:g} s"
         )
     message = STATUS_MESSAGES.get(status, "Stopped early.")

@@ -10,6 +10,7 @@ State vector ``y`` (length ``NY``)::
     y[2] q_dot     its rate [rad/s]
     y[3] E         energy to the hub, integral of |M omega_h| dt [J]
     y[4] I_M       integral of M dt [N m s] (the flywheel loses it)
+    y[5] E_m       energy through the motor, integral of |M (omega_h - omega_f)| dt [J]
 
 Phases (``mode``): ``HELD`` (stowed stop, the arm rides with the hub), ``COILED``
 (Eqs. 26-28), ``FREE`` (Eqs. 10, 20, 21 with L = H). ``s`` is the coiling sign of Eq. 26
@@ -64,7 +65,7 @@ HELD = 0
 COILED = 1
 FREE = 2
 
-NY = 5
+NY = 6
 
 # ---- output columns --------------------------------------------------------------------
 O_T = 0
@@ -85,7 +86,9 @@ O_OMEGA_F = 14
 O_POWER_F = 15
 O_L_DOT = 16
 O_OMEGA_C_DOT = 17
-NOUT = 18
+O_POWER_M = 18
+O_ENERGY_M = 19
+NOUT = 20
 
 # ---- events (terminal ones change the phase or the law; all fire when g falls to <= 0) --
 E_COILOFF = 0  # coiled: s*phi -> 0, the arm leaves the hub
@@ -93,11 +96,25 @@ E_STOP = 1  # coiled: L - L_0 -> 0, stowed stop
 E_WRAP = 2  # free: pi/2 - |varphi| -> 0, the arm wraps back onto the hub
 E_RELEASE = 3  # held: s*phi_ddot (coiled eqs, phi_dot = 0) -> 0, unwinding starts
 E_SCHED = 4  # scheduled law: until_fraction*H - L -> 0, torque off
-E_REVERSAL = 5  # omega_h -> 0 (non-terminal)
-E_DEPLOYED = 6  # fraction*H - L -> 0 (non-terminal)
-E_COILBACK = 7  # coiled: dL/dt -> 0 from above, the arm starts winding back (non-terminal)
-NEV = 8
-N_TERMINAL = 5
+E_CRIT_W = 5  # criteria mode: |omega_h| - omega_min -> 0, the run fails (design.md §3)
+E_CRIT_L = 6  # criteria mode, after t_1: L - fraction*H -> 0, the run fails
+E_REVERSAL = 7  # omega_h -> 0 (non-terminal)
+E_DEPLOYED = 8  # fraction*H - L -> 0 (non-terminal)
+E_COILBACK = 9  # coiled: dL/dt -> 0 from above, the arm starts winding back (non-terminal)
+NEV = 10
+N_TERMINAL = 7
+
+# ---- criteria array (the success test of a deployment, design.md §3) ---------------------
+K_ENABLED = 0  # 1: stop at the verdict
+K_OMEGA_MIN = 1  # |omega_h| must stay above this [rad/s] on [0, horizon t_1]
+K_HORIZON = 2  # the run is judged on [0, K_HORIZON * t_1]
+K_SIZE = 3
+
+CRIT_NONE = 0  # not judged
+CRIT_SUCCESS = 1
+CRIT_HUB_SLOW = -1  # |omega_h| fell to omega_min (the hub slows down or reverses)
+CRIT_RETRACTED = -2  # L fell back below fraction * H after t_1
+CRIT_NOT_DEPLOYED = -3  # L never reached fraction * H by t_end
 
 # ---- info array --------------------------------------------------------------------------
 I_STATUS = 0
@@ -122,7 +139,14 @@ I_T_TENSION_MIN = 18
 I_OMEGA_MIN = 19
 I_TORQUE_PEAK = 20
 I_POWER_PEAK = 21
-I_SIZE = 22
+I_CRIT = 22
+I_T_CRIT = 23
+I_POWER_F_PEAK = 24
+I_POWER_M_PEAK = 25
+I_ENERGY_HUB = 26
+I_ENERGY_M = 27
+I_INT_M = 28
+I_SIZE = 29
 
 STATUS_OK = 0
 STATUS_MAX_STEPS = -1
@@ -189,7 +213,7 @@ def held_inertia_jit(P, L):
     """Hub inertia with the arms held at the stowed stop (design.md §2)."""
     r = P[P_RH]
     n = P[P_N]
-    a, b, c = arm_weights_jit(P, L)
+    a, _b, c = arm_weights_jit(P, L)
     J = hub_inertia_coiled_jit(P, L)
     if P[P_MODEL] == MODEL_LAGRANGE:
         # the Lagrange kinetic energy with phi fixed: J_tot + n I_2(L)
@@ -207,47 +231,47 @@ def arm_length_jit(P, mode, s, q):
 
 @njit(cache=True, nogil=True)
 def control_jit(t, omega, sched_off, P, C):
-    """(prescribed, M, omega_dot): the torque of a torque law, or the prescribed rate."""
+    """(prescribed, M, omega_dot, omega): a torque law's torque, or the prescribed rate.
+
+    For ``spin_up`` the hub rate is the exact ramp, not the integrated state.
+    """
     law = int(C[C_LAW])
     if law == LAW_SPIN_UP:
         ramp = C[C_RAMP_TIME]
+        w0 = P[P_OMEGA0]
         if t < ramp:
-            return True, 0.0, (C[C_OMEGA_MAX] - P[P_OMEGA0]) / ramp
-        return True, 0.0, 0.0
+            rate = (C[C_OMEGA_MAX] - w0) / ramp
+            return True, 0.0, rate, w0 + rate * t
+        return True, 0.0, 0.0, C[C_OMEGA_MAX]
     if law == LAW_DROOP:
         if t >= C[C_OFF_TIME]:
-            return False, 0.0, 0.0
-        return False, C[C_TORQUE_MAX] * (1.0 - omega / C[C_OMEGA_MAX]), 0.0
+            return False, 0.0, 0.0, omega
+        return False, C[C_TORQUE_MAX] * (1.0 - omega / C[C_OMEGA_MAX]), 0.0, omega
     if law == LAW_SCHEDULED:
         if sched_off:
-            return False, 0.0, 0.0
-        return False, C[C_TORQUE], 0.0
-    return False, 0.0, 0.0
+            return False, 0.0, 0.0, omega
+        return False, C[C_TORQUE], 0.0, omega
+    return False, 0.0, 0.0, omega
 
 
 @njit(cache=True, nogil=True)
 def solve3_jit(A, rhs, out):
-    """Solve the 3x3 system A x = rhs by Cramer's rule; False if singular."""
-    det = (
-        A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-        - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-        + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])
-    )
-    scale = 0.0
-    for i in range(3):
-        for j in range(3):
-            scale = max(scale, abs(A[i, j]))
+    """Solve the 3x3 system A x = rhs by Cramer's rule (no allocation); False if singular."""
+    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
+    a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
+    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+    r0, r1, r2 = rhs[0], rhs[1], rhs[2]
+    c0 = a11 * a22 - a12 * a21
+    c1 = a10 * a22 - a12 * a20
+    c2 = a10 * a21 - a11 * a20
+    det = a00 * c0 - a01 * c1 + a02 * c2
+    scale = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12))
+    scale = max(scale, abs(a20), abs(a21), abs(a22))
     if det == 0.0 or not math.isfinite(det) or abs(det) < 1e-300 * scale**3:
         return False
-    for k in range(3):
-        M = A.copy()
-        for i in range(3):
-            M[i, k] = rhs[i]
-        out[k] = (
-            M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0])
-        ) / det
+    out[0] = (r0 * c0 - a01 * (r1 * a22 - a12 * r2) + a02 * (r1 * a21 - a11 * r2)) / det
+    out[1] = (a00 * (r1 * a22 - a12 * r2) - r0 * c1 + a02 * (a10 * r2 - r1 * a20)) / det
+    out[2] = (a00 * (a11 * r2 - r1 * a21) - a01 * (a10 * r2 - r1 * a20) + r0 * c2) / det
     return True
 
 
@@ -323,13 +347,14 @@ def assemble_jit(mode, s, omega, q, qd, P, rows, rhs):
 
 @njit(cache=True, nogil=True)
 def accel_jit(t, y, mode, s, sched_off, P, C, work, acc):
-    """acc = (omega_dot, q_ddot, N, M); False if the phase's system is singular."""
+    """acc = (omega_dot, q_ddot, N, M, omega); False if the phase's system is singular."""
     rows = work[0:3, 0:4]
     A = work[3:6, 0:3]
     rhs = work[6, 0:3]
     x = work[7, 0:3]
-    assemble_jit(mode, s, y[0], y[1], y[2], P, rows, rhs)
-    prescribed, M, wdot = control_jit(t, y[0], sched_off, P, C)
+    prescribed, M, wdot, omega = control_jit(t, y[0], sched_off, P, C)
+    acc[4] = omega
+    assemble_jit(mode, s, omega, y[1], y[2], P, rows, rhs)
     # unknown columns: (omega_dot | M, q_ddot, N)
     for i in range(3):
         A[i, 1] = rows[i, 1]
@@ -360,9 +385,18 @@ def rhs_jit(t, y, mode, s, sched_off, P, C, work, acc, dy):
     dy[0] = acc[0]
     dy[1] = y[2]
     dy[2] = acc[1]
-    dy[3] = abs(acc[3] * y[0])
+    dy[3] = abs(acc[3] * acc[4])
     dy[4] = acc[3]
+    dy[5] = abs(acc[3] * (acc[4] - flywheel_rate_jit(P, y)))
     return ok
+
+
+@njit(cache=True, nogil=True)
+def flywheel_rate_jit(P, y):
+    """omega_f = omega_f0 - int(M dt) / J_f; 0 without a flywheel (the motor's stator)."""
+    if P[P_JF] > 0.0:
+        return P[P_WF0] - y[4] / P[P_JF]
+    return 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -377,7 +411,7 @@ def release_value_jit(t, y, s, sched_off, P, C, work, acc):
 
 
 @njit(cache=True, nogil=True)
-def events_jit(t, y, mode, s, sched_off, P, C, work, acc, g):
+def events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g):
     """Event function values g[k]; an event fires when g[k] falls from > 0 to <= 0."""
     for k in range(NEV):
         g[k] = 1.0
@@ -394,6 +428,10 @@ def events_jit(t, y, mode, s, sched_off, P, C, work, acc, g):
         g[E_SCHED] = C[C_UNTIL_FRACTION] * P[P_H] - L
     g[E_REVERSAL] = y[0]
     g[E_DEPLOYED] = P[P_DEPLOYED_FRACTION] * P[P_H] - L
+    if K[K_ENABLED] > 0.5:
+        g[E_CRIT_W] = abs(y[0]) - K[K_OMEGA_MIN]
+        if math.isfinite(t1):
+            g[E_CRIT_L] = L - P[P_DEPLOYED_FRACTION] * P[P_H]
 
 
 @njit(cache=True, nogil=True)
@@ -403,7 +441,7 @@ def outputs_jit(t, y, mode, s, sched_off, P, C, work, acc, row):
     n = P[P_N]
     H = P[P_H]
     accel_jit(t, y, mode, s, sched_off, P, C, work, acc)
-    w = y[0]
+    w = acc[4]
     q = y[1]
     qd = y[2]
     wd = acc[0]
@@ -472,13 +510,15 @@ def outputs_jit(t, y, mode, s, sched_off, P, C, work, acc, row):
     wcd = (num_d * den - num * den_d) / (den * den)
     row[O_OMEGA_C_DOT] = wcd
     row[O_INERTIAL] = abs(w * w / wcd) if wcd != 0.0 else nan
+    wf = flywheel_rate_jit(P, y)
     if P[P_JF] > 0.0:
-        wf = P[P_WF0] - y[4] / P[P_JF]
         row[O_OMEGA_F] = wf
         row[O_POWER_F] = abs(M * wf)
     else:
         row[O_OMEGA_F] = nan
         row[O_POWER_F] = nan
+    row[O_POWER_M] = abs(M * (w - wf))
+    row[O_ENERGY_M] = y[5]
 
 
 @njit(cache=True, nogil=True)
@@ -530,7 +570,9 @@ def initial_step_jit(t, y, f0, mode, s, sched_off, P, C, work, acc, atol, rtol, 
 
 
 @njit(cache=True, nogil=True)
-def locate_jit(k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, work, acc, g, yb):
+def locate_jit(
+    k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, K, t1, work, acc, g, yb
+):
     """Root of event k in [t_old, t_hi] on the dense output (Illinois method)."""
     a = t_old
     b = t_hi
@@ -548,7 +590,7 @@ def locate_jit(k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, work
             if m <= a or m >= b:
                 m = 0.5 * (a + b)
         dense_jit(rc, t_old, h, m, yb)
-        events_jit(m, yb, mode, s, sched_off, P, C, work, acc, g)
+        events_jit(m, yb, mode, s, sched_off, P, C, K, t1, work, acc, g)
         fm = g[k]
         if fm <= 0.0:
             b = m
@@ -566,11 +608,19 @@ def locate_jit(k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, work
 
 
 @njit(cache=True, nogil=True)
-def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_steps, out, info):
-    """Integrate from t = 0 to t_end through every phase change; fill ``out`` on ``t_grid``.
+def integrate_jit(
+    y0, mode0, s0, P, C, K, t_final, t_grid, breaks, rtol, atol, max_steps, out, info
+):
+    """Integrate from t = 0 to t_final through every phase change; fill ``out`` on ``t_grid``.
 
+    With ``K[K_ENABLED]`` the run is judged as design.md §3 says and stops at the verdict:
+    failure when |omega_h| falls to ``K[K_OMEGA_MIN]`` or L falls back below the deployed
+    fraction after t_1; success at ``K[K_HORIZON] * t_1``; ``info[I_CRIT]`` holds it.
     Returns the number of output rows written (all of them on success).
     """
+    t_end = t_final
+    t1 = np.nan
+    judged = K[K_ENABLED] > 0.5
     for i in range(I_SIZE):
         info[i] = 0.0
     info[I_T_REVERSAL] = np.nan
@@ -583,8 +633,8 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
     info[I_T_TENSION_MIN] = np.nan
     info[I_OMEGA_MIN] = np.inf
 
-    work = np.zeros((9, 5))
-    acc = np.zeros(4)
+    work = np.zeros((9, NY))
+    acc = np.zeros(5)
     y = y0.copy()
     ynew = np.empty(NY)
     ytmp = np.empty(NY)
@@ -614,7 +664,7 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
     i_break = 0
     while i_break < n_break and breaks[i_break] <= 0.0:
         i_break += 1
-    h_max = t_end
+    h_max = t_final
     nfev = 0
     nsteps = 0
     nreject = 0
@@ -631,13 +681,19 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
     h = 0.0
     while t < t_end:
         if restart:
+            # a held arm whose coiled equations now unwind it (e.g. at the end of a spin-up
+            # ramp, where the winding acceleration vanishes) is released at once
+            if mode == HELD and release_value_jit(t, y, s, sched_off, P, C, work, acc) <= 0.0:
+                mode = COILED
+                y[2] = 0.0
+                info[I_N_RELEASE] += 1
             if not rhs_jit(t, y, mode, s, sched_off, P, C, work, acc, k1):
                 status = STATUS_SINGULAR
                 break
             nfev += 1
             h = initial_step_jit(t, y, k1, mode, s, sched_off, P, C, work, acc, atol, rtol, h_max)
             nfev += 1
-            events_jit(t, y, mode, s, sched_off, P, C, work, acc, g_old)
+            events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g_old)
             restart = False
         if nsteps >= max_steps:
             status = STATUS_MAX_STEPS
@@ -682,6 +738,9 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
                 A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]
             )
         rhs_jit(t + h, ynew, mode, s, sched_off, P, C, work, acc, k7)
+        N7 = acc[2]  # tension, torque and hub rate at the step end (FSAL evaluation)
+        M7 = acc[3]
+        w7 = acc[4]
         nfev += 6
         finite = True
         for i in range(NY):
@@ -716,15 +775,31 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
             )
         t_old = t
         t_new = t + h
-        events_jit(t_new, ynew, mode, s, sched_off, P, C, work, acc, g_new)
+        events_jit(t_new, ynew, mode, s, sched_off, P, C, K, t1, work, acc, g_new)
         # earliest terminal event in the step
         k_term = -1
         t_term = t_new
         for k in range(N_TERMINAL):
             if g_old[k] > 0.0 and g_new[k] <= 0.0:
                 tk = locate_jit(
-                    k, rc, t_old, h, t_new, g_old[k], g_new[k], mode, s, sched_off,
-                    P, C, work, acc, g_tmp, yb,
+                    k,
+                    rc,
+                    t_old,
+                    h,
+                    t_new,
+                    g_old[k],
+                    g_new[k],
+                    mode,
+                    s,
+                    sched_off,
+                    P,
+                    C,
+                    K,
+                    t1,
+                    work,
+                    acc,
+                    g_tmp,
+                    yb,
                 )
                 if k_term < 0 or tk < t_term:
                     t_term = tk
@@ -734,8 +809,24 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
         for k in range(N_TERMINAL, NEV):
             if g_old[k] > 0.0 and g_new[k] <= 0.0:
                 tk = locate_jit(
-                    k, rc, t_old, h, t_new, g_old[k], g_new[k], mode, s, sched_off,
-                    P, C, work, acc, g_tmp, yb,
+                    k,
+                    rc,
+                    t_old,
+                    h,
+                    t_new,
+                    g_old[k],
+                    g_new[k],
+                    mode,
+                    s,
+                    sched_off,
+                    P,
+                    C,
+                    K,
+                    t1,
+                    work,
+                    acc,
+                    g_tmp,
+                    yb,
                 )
                 if tk <= t_end_step:
                     if k == E_REVERSAL:
@@ -745,6 +836,9 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
                     elif k == E_DEPLOYED:
                         if not math.isfinite(info[I_T_DEPLOYED]):
                             info[I_T_DEPLOYED] = tk
+                            if judged:
+                                t1 = tk
+                                t_end = min(t_end, K[K_HORIZON] * t1)
                     elif k == E_COILBACK:
                         if info[I_N_COILBACK] == 0:
                             info[I_T_COILBACK] = tk
@@ -769,13 +863,16 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
             k_out += 1
         if k_term < 0:
             # step end: also track extremes between samples
-            outputs_jit(t_new, ynew, mode, s, sched_off, P, C, work, acc, row)
-            if row[O_TENSION] < info[I_TENSION_MIN]:
-                info[I_TENSION_MIN] = row[O_TENSION]
+            if N7 < info[I_TENSION_MIN]:
+                info[I_TENSION_MIN] = N7
                 info[I_T_TENSION_MIN] = t_new
-            info[I_OMEGA_MIN] = min(info[I_OMEGA_MIN], ynew[0])
-            info[I_TORQUE_PEAK] = max(info[I_TORQUE_PEAK], abs(row[O_TORQUE]))
-            info[I_POWER_PEAK] = max(info[I_POWER_PEAK], row[O_POWER])
+            info[I_OMEGA_MIN] = min(info[I_OMEGA_MIN], w7)
+            info[I_TORQUE_PEAK] = max(info[I_TORQUE_PEAK], abs(M7))
+            info[I_POWER_PEAK] = max(info[I_POWER_PEAK], abs(M7 * w7))
+            wf7 = flywheel_rate_jit(P, ynew)
+            if P[P_JF] > 0.0:
+                info[I_POWER_F_PEAK] = max(info[I_POWER_F_PEAK], abs(M7 * wf7))
+            info[I_POWER_M_PEAK] = max(info[I_POWER_M_PEAK], abs(M7 * (w7 - wf7)))
             t = t_new
             for i in range(NY):
                 y[i] = ynew[i]
@@ -820,7 +917,7 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
             h_before = row[O_ANG_MOM]
             y[1] = s * (P[P_H] - P[P_L0]) / P[P_RH]
             y[2] = 0.0
-            prescribed, M_, wd_ = control_jit(t, y[0], sched_off, P, C)
+            prescribed = control_jit(t, y[0], sched_off, P, C)[0]
             if not prescribed:
                 y[0] = h_before / held_inertia_jit(P, P[P_L0])
             mode = HELD
@@ -835,9 +932,19 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
         elif k_term == E_SCHED:
             sched_off = True
             info[I_T_SCHED_OFF] = t
+        elif k_term == E_CRIT_W or k_term == E_CRIT_L:
+            info[I_CRIT] = CRIT_HUB_SLOW if k_term == E_CRIT_W else CRIT_RETRACTED
+            info[I_T_CRIT] = t
+            break
         restart = True
         if t >= t_end * (1.0 - 1e-15):
             t = t_end
+    if judged and info[I_CRIT] == CRIT_NONE and status == STATUS_OK:
+        info[I_CRIT] = CRIT_SUCCESS if math.isfinite(t1) else CRIT_NOT_DEPLOYED
+        info[I_T_CRIT] = t
+    info[I_ENERGY_HUB] = y[3]
+    info[I_ENERGY_M] = y[5]
+    info[I_INT_M] = y[4]
     info[I_STATUS] = status
     info[I_T_REACHED] = t
     info[I_NSTEPS] = nsteps
@@ -851,3 +958,13 @@ def integrate_jit(y0, mode0, s0, P, C, t_end, t_grid, breaks, rtol, atol, max_st
                 out[k_out, j] = row[j]
             k_out += 1
     return k_out
+
+
+@njit(cache=True, nogil=True)
+def initial_mode_jit(y0, mode0, s0, P, C):
+    """HELD if the coiled equations with phi_dot = 0 wind the arm at t = 0, else ``mode0``."""
+    work = np.zeros((9, NY))
+    acc = np.zeros(5)
+    if release_value_jit(0.0, y0, s0, False, P, C, work, acc) > 0.0:
+        return HELD
+    return mode0

@@ -2,16 +2,14 @@
 
 =============  =========================================  ===================================
 law            parameters                                 torque on the hub
-=============  =========================================  ===================================
-``none``       --                                         0 (free deployment)
-``droop``      ``torque_max``, ``omega_max``, ``off_time``  ``M_max (1 - omega_h/omega_max)`` (Eq. 7),
-                                                          0 after ``off_time``
-``spin_up``    ``omega_max``, ``ramp_time``                 omega_h prescribed: 0 -> omega_max
-                                                          linearly over ``ramp_time``, then held;
-                                                          the torque is what that takes
-``scheduled``  ``torque``, ``until_fraction``               constant until L first reaches
-                                                          ``until_fraction * H``, then 0
-=============  =========================================  ===================================
+* ``none`` -- no parameters: M = 0, a free deployment.
+* ``droop`` -- ``torque_max``, ``omega_max``, optional ``off_time``:
+  ``M = M_max (1 - omega_h/omega_max)`` (Eq. 7), and 0 after ``off_time``.
+* ``spin_up`` -- ``omega_max``, ``ramp_time``: omega_h is prescribed, linear from
+  ``omega_0`` (default 0) to ``omega_max`` over ``ramp_time``, then held; the torque is what
+  that takes.
+* ``scheduled`` -- ``torque``, ``until_fraction``: constant torque until L first reaches
+  ``until_fraction * H``, then 0 (Hedgepeth's two-step schedule).
 
 The laws are packed into a float array for the compiled integrator (:meth:`Control.pack`).
 """
@@ -162,12 +160,16 @@ class Control:
             return 0.0 if switched_off else float(self.torque)  # type: ignore[arg-type]
         raise ValueError("spin_up prescribes the hub rate; its torque is an output")
 
-    def rate_at(self, t: float) -> tuple[float, float]:
-        """``spin_up`` only: prescribed (omega_h [rad/s], d omega_h/dt [rad/s^2]) at ``t``."""
+    def rate_at(self, t: float, omega_0: float = 0.0) -> tuple[float, float]:
+        """``spin_up`` only: prescribed (omega_h [rad/s], d omega_h/dt [rad/s^2]) at ``t``.
+
+        The ramp runs linearly from ``omega_0`` (0 by default: from rest) to ``omega_max``.
+        """
         om = float(self.omega_max)  # type: ignore[arg-type]
         ramp = float(self.ramp_time)  # type: ignore[arg-type]
         if t < ramp:
-            return om * t / ramp, om / ramp
+            rate = (om - omega_0) / ramp
+            return omega_0 + rate * t, rate
         return om, 0.0
 
     def as_dict(self) -> dict[str, object]:

@@ -16,7 +16,10 @@ from .errors import InvalidInput, finite, positive
 
 @dataclass(frozen=True)
 class Material:
-    """Flywheel material: ``density`` [kg/m^3], ``poisson_ratio`` [-], ``ultimate_strength`` [Pa]."""
+    """Flywheel material.
+
+    ``density`` [kg/m^3], ``poisson_ratio`` [-], ``ultimate_strength`` [Pa].
+    """
 
     density: float
     poisson_ratio: float

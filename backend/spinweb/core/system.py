@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .errors import InvalidInput, finite, non_negative, positive
+from .errors import InvalidInput, non_negative, positive
 
 ARM_MODELS = ("paper", "lagrange")
 
