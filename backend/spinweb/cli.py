@@ -82,7 +82,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     req = _parse(SimulateRequest, args.request)
     settings = get_settings()
     try:
-        result = simulate(req, max_samples=settings.max_samples, max_t_end=settings.max_t_end)
+        result = simulate(
+            req,
+            max_samples=settings.max_samples,
+            max_t_end=settings.max_t_end,
+            max_steps=settings.max_steps,
+        )
     except RequestInvalid as exc:
         raise _InputError([format_error(e) for e in exc.errors]) from None
     _write(args.output, dumps(result_dict(result)))

@@ -13,6 +13,7 @@ variable                   meaning (default)
 ``SPINWEB_PORT``           port of ``spinweb serve`` (``8000``)
 ``SPINWEB_MAX_SAMPLES``    most output samples of one simulation (100001, also the hard limit)
 ``SPINWEB_MAX_T_END``      longest simulated time [s] (1e6, also the hard limit)
+``SPINWEB_MAX_STEPS``      most integrator steps of one analytical run (unset: the core's cap)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -59,6 +60,15 @@ class Settings(BaseSettings):
     )
     max_t_end: float = Field(
         MAX_T_END, gt=0, le=MAX_T_END, description="Longest simulated time t_end [s]."
+    )
+
+    max_steps: int | None = Field(
+        None,
+        ge=1,
+        description=(
+            "Most accepted integrator steps of one analytical run [-]; unset: the core's cap. "
+            "A run that hits it stops early (status < 0); the steps grow with omega t_end."
+        ),
     )
 
     @model_validator(mode="after")

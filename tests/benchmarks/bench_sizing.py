@@ -31,8 +31,9 @@ def scipy_judge(system, omega_max, torque_max, t_max, n_eval=20001):
     ctl = {"law": "droop", "torque_max": torque_max, "omega_max": omega_max}
     H = system.H
     t = np.linspace(0.0, t_max, n_eval)
-    r = simulate_reference(system, ctl, t_end=t_max, omega_0=omega_max, t_eval=t,
-                           rtol=1e-9, atol=1e-12, method="RK45")
+    r = simulate_reference(
+        system, ctl, t_end=t_max, omega_0=omega_max, t_eval=t, rtol=1e-9, atol=1e-12, method="RK45"
+    )
     L, w = r["arm_length"], r["omega_hub"]
     slow = np.abs(w) <= omega_max / 20
     dep = L >= 0.95 * H
@@ -93,7 +94,7 @@ def main() -> None:
     res = torque_power_search(system, ws, rs, tolerance=1e-3)
     t_grid = time.perf_counter() - t0
     t0 = time.perf_counter()
-    res1 = torque_power_search(system, ws, rs, tolerance=1e-3, workers=1)
+    torque_power_search(system, ws, rs, tolerance=1e-3, workers=1)
     t_grid1 = time.perf_counter() - t0
     runs = sum(c.runs for c in res.cells)
     cell_sys = paper_system(hub_radius=6.3)
@@ -115,10 +116,14 @@ def main() -> None:
         print(f"| the same cell, scipy `solve_ivp` bisection, {runs_sp} runs | {t_sp:.1f} s |")
         print(f"| ratio (one cell) | {t_sp / t_cell:.0f}x |")
         print()
-        print(f"M_max: compiled {cell.torque_max:.4f} N m, scipy {M_sp:.4f} N m "
-              f"(agree to {abs(M_sp / cell.torque_max - 1):.1e})")
-    print(f"cells not monotone: {sum(not c.monotone for c in res.cells)}, "
-          f"not found: {sum(not c.found for c in res.cells)}")
+        print(
+            f"M_max: compiled {cell.torque_max:.4f} N m, scipy {M_sp:.4f} N m "
+            f"(agree to {abs(M_sp / cell.torque_max - 1):.1e})"
+        )
+    print(
+        f"cells not monotone: {sum(not c.monotone for c in res.cells)}, "
+        f"not found: {sum(not c.found for c in res.cells)}"
+    )
 
 
 if __name__ == "__main__":

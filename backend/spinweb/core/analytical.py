@@ -45,6 +45,7 @@ from .system import System
 MAX_SAMPLES = 100_001  # most output samples of one run
 MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
 MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
+MAX_RATE = 1.0e3  # largest hub rate accepted [rad/s] (9549 rpm; the paper's largest is 12.6)
 DEFAULT_RTOL = 1e-9
 DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
 DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (design.md §3)
@@ -223,6 +224,10 @@ def resolve_inputs(
     omega_0 = finite("simulation.omega_0", omega_0)
     if omega_0 < 0.0:
         raise InvalidInput("simulation.omega_0", "must be 0 or greater (the hub spins at +z)")
+    if omega_0 > MAX_RATE:
+        raise InvalidInput("simulation.omega_0", f"must be at most {MAX_RATE:g} rad/s")
+    if control.omega_max is not None and control.omega_max > MAX_RATE:
+        raise InvalidInput("control.omega_max", f"must be at most {MAX_RATE:g} rad/s")
     if initial_length is None:
         L0 = DEFAULT_INITIAL_FRACTION * system.H
     else:

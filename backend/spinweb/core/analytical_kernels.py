@@ -693,6 +693,9 @@ def integrate_jit(
             nfev += 1
             h = initial_step_jit(t, y, k1, mode, s, sched_off, P, C, work, acc, atol, rtol, h_max)
             nfev += 1
+            if not (h > 0.0 and math.isfinite(h)):
+                status = STATUS_NON_FINITE
+                break
             events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g_old)
             restart = False
         if nsteps >= max_steps:
@@ -757,7 +760,7 @@ def integrate_jit(
                 h *= max(FAC_MIN, SAFETY * err ** (-0.2))
             else:
                 h *= FAC_MIN
-            if h <= 1e-14 * max(1.0, abs(t)):
+            if not h > 1e-14 * max(1.0, abs(t)):  # NaN-safe
                 status = STATUS_NON_FINITE if not finite else STATUS_STEP_TOO_SMALL
                 break
             continue

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import analytical_kernels as K
-from .analytical import DEFAULT_RTOL, MAX_T_END, pack_system, tolerance_scales
+from .analytical import DEFAULT_RTOL, MAX_RATE, MAX_T_END, pack_system, tolerance_scales
 from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive
@@ -348,6 +348,9 @@ def torque_power_search(
     if not 1e-6 <= tolerance <= 0.5:
         raise InvalidInput("tolerance", "must be between 1e-6 and 0.5")
     ws = check_grid("omega_max", omega_max)
+    for i, w in enumerate(ws):
+        if w > MAX_RATE:
+            raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
     rs = check_grid("hub_radius", hub_radius)
     systems = [cell_system(system, r) for r in rs]
     jobs = [(i, j) for i in range(len(ws)) for j in range(len(rs))]

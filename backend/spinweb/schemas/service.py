@@ -1,15 +1,18 @@
 """From a validated request to a result: the one code path of the REST API and the CLI.
 
 Schema validation (types, ranges, unknown fields) happens in the models; the rules across
-fields (r_h < H, L_0 < H, a required ``omega_0``) and the configured limits are checked here or
-by the core, and every violation comes out as :class:`~spinweb.schemas.errors.RequestInvalid`
-whose ``loc`` names the field in the request body.
+fields (r_h < H, L_0 < H, a required ``omega_0``), the configured limits and numerical
+overflow of absurd but finite inputs are checked here or by the core, and every violation
+comes out as :class:`~spinweb.schemas.errors.RequestInvalid` whose ``loc`` names the field in
+the request body (or the object the overflow came from).
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
@@ -19,7 +22,7 @@ from spinweb.core.errors import InvalidInput
 from .analytical import SimulateRequest
 from .budgets import BudgetsRequest, BudgetsResult
 from .control import DroopControl, NoControl, ScheduledControl, SpinUpControl
-from .errors import RequestInvalid, error, from_invalid_input, normalize
+from .errors import Loc, RequestInvalid, error, from_invalid_input, normalize
 from .flywheel import FlywheelRequest, FlywheelResult
 from .system import SystemSpec
 
@@ -29,6 +32,7 @@ _SYSTEM_FIELDS = set(SystemSpec.model_fields)
 _CONTROL_FIELDS = set().union(
     *(c.model_fields for c in (NoControl, DroopControl, SpinUpControl, ScheduledControl))
 )
+_TOP_LEVEL = ("system", "control", "simulation", "flywheel", "material")
 
 
 def parse(model: type[M], data: Any) -> M:
@@ -39,16 +43,34 @@ def parse(model: type[M], data: Any) -> M:
         raise RequestInvalid(normalize(exc.errors(include_url=False))) from None
 
 
-def _core_simulate(*args: Any, **kwargs: Any) -> Any:
-    """``spinweb.core.analytical.simulate`` (imported on first use; tests may replace it)."""
-    from spinweb.core.analytical import simulate
-
-    return simulate(*args, **kwargs)
+def _fixed(prefix: Loc) -> Callable[[str], Loc]:
+    return lambda field: () if field.split(".", 1)[0] in _TOP_LEVEL else prefix
 
 
-def _simulate_loc(field: str) -> tuple[str, ...]:
+@contextmanager
+def _reported(where: Loc | Callable[[str], Loc] = ()) -> Iterator[None]:
+    """Turn the core's ``InvalidInput`` and arithmetic overflow into :class:`RequestInvalid`.
+
+    ``where`` is the path the core's field names are relative to, or a function of the field.
+    """
+    prefix_of = where if callable(where) else _fixed(where)
+    try:
+        yield
+    except InvalidInput as exc:
+        field = str(exc.field)
+        if field.startswith("flywheel_"):  # a keyword of core.analytical.simulate
+            exc = InvalidInput("flywheel." + field.removeprefix("flywheel_"), exc.rule)
+        raise from_invalid_input(exc, prefix_of(str(exc.field))) from None
+    except ArithmeticError as exc:  # OverflowError & co. from absurd but finite inputs
+        loc = where if not callable(where) else ()
+        raise RequestInvalid(
+            [error(loc, f"the numbers are out of range for the computation ({exc})")]
+        ) from None
+
+
+def _simulate_loc(field: str) -> Loc:
     head = field.split(".", 1)[0]
-    if head in ("system", "control", "simulation", "flywheel"):
+    if head in _TOP_LEVEL:
         return ()
     if head in _SYSTEM_FIELDS:
         return ("system",)
@@ -57,13 +79,14 @@ def _simulate_loc(field: str) -> tuple[str, ...]:
     return ("simulation",)
 
 
-def simulate(
-    req: SimulateRequest, *, max_samples: int | None = None, max_t_end: float | None = None
-) -> Any:
-    """Run the analytical model; returns the core's ``AnalyticalResult``.
+def _core_simulate(*args: Any, **kwargs: Any) -> Any:
+    """``spinweb.core.analytical.simulate`` (imported on first use; tests may replace it)."""
+    from spinweb.core.analytical import simulate
 
-    ``max_samples`` and ``max_t_end`` tighten the schema's hard limits (from the settings).
-    """
+    return simulate(*args, **kwargs)
+
+
+def _limits(req: SimulateRequest, max_samples: int | None, max_t_end: float | None) -> None:
     sim = req.simulation
     problems = []
     if max_samples is not None and sim.samples > max_samples:
@@ -86,14 +109,26 @@ def simulate(
         )
     if problems:
         raise RequestInvalid(problems)
-    try:
+
+
+def simulate(
+    req: SimulateRequest,
+    *,
+    max_samples: int | None = None,
+    max_t_end: float | None = None,
+    max_steps: int | None = None,
+) -> Any:
+    """Run the analytical model; returns the core's ``AnalyticalResult``.
+
+    ``max_samples`` and ``max_t_end`` tighten the schema's hard limits, ``max_steps`` caps the
+    integrator's work (all from the settings; None: the core's own limits).
+    """
+    _limits(req, max_samples, max_t_end)
+    sim = req.simulation
+    with _reported(("system",)):
         system = req.system.to_core()
-    except InvalidInput as exc:
-        raise from_invalid_input(exc, ("system",)) from None
-    try:
+    with _reported(("control",)):
         control = req.control.to_core()
-    except InvalidInput as exc:
-        raise from_invalid_input(exc, ("control",)) from None
     omega_0 = sim.omega_0 if sim.omega_0 is not None else control.default_omega_0()
     if omega_0 is None:
         raise RequestInvalid(
@@ -105,12 +140,12 @@ def simulate(
                 )
             ]
         )
-    flywheel: dict[str, float] = {}
+    extra: dict[str, float] = {} if max_steps is None else {"max_steps": max_steps}
     if req.flywheel is not None:
-        flywheel["flywheel_inertia"] = req.flywheel.inertia
+        extra["flywheel_inertia"] = req.flywheel.inertia
         if req.flywheel.omega_0 is not None:
-            flywheel["flywheel_omega_0"] = req.flywheel.omega_0
-    try:
+            extra["flywheel_omega_0"] = req.flywheel.omega_0
+    with _reported(_simulate_loc):
         return _core_simulate(
             system,
             control,
@@ -119,13 +154,8 @@ def simulate(
             initial_length=sim.initial_length,
             samples=sim.samples,
             rtol=sim.rtol,
-            **flywheel,
+            **extra,
         )
-    except InvalidInput as exc:
-        field = str(exc.field)
-        if field.startswith("flywheel_"):  # keyword name -> request path
-            exc = InvalidInput("flywheel." + field.removeprefix("flywheel_"), exc.rule)
-        raise from_invalid_input(exc, _simulate_loc(str(exc.field))) from None
 
 
 def result_dict(result: Any) -> dict[str, Any]:
@@ -137,7 +167,29 @@ def result_dict(result: Any) -> dict[str, Any]:
 
 
 def dumps(data: Any, indent: int | None = None) -> str:
-    """Strict JSON (no NaN/Infinity literals): non-finite floats become null."""
+    """Strict JSON (no NaN/Infinity literals): non-finite floats become null.
+
+    Without ``indent``, long lists are encoded in chunks: the C encoder holds the GIL for a
+    whole call, and a result of 1e5 samples would otherwise stall other threads (the API's
+    event loop) for most of a second.
+    """
+    if indent is not None or not isinstance(data, dict):
+        return _dumps(data, indent)
+    parts = []
+    for key, value in data.items():
+        if isinstance(value, list) and len(value) > _CHUNK:
+            chunks = (_dumps(value[i : i + _CHUNK])[1:-1] for i in range(0, len(value), _CHUNK))
+            encoded = "[" + ", ".join(chunks) + "]"
+        else:
+            encoded = _dumps(value)
+        parts.append(f"{_dumps(str(key))}: {encoded}")
+    return "{" + ", ".join(parts) + "}"
+
+
+_CHUNK = 4096
+
+
+def _dumps(data: Any, indent: int | None = None) -> str:
     try:
         return json.dumps(data, allow_nan=False, indent=indent)
     except ValueError:
@@ -156,19 +208,35 @@ def _finite(value: Any) -> Any:
     return value
 
 
+def _checked(data: dict[str, Any], loc: Loc = ()) -> dict[str, Any]:
+    """``data`` if all its numbers are finite, else :class:`RequestInvalid` (overflow)."""
+    bad = sorted(
+        k
+        for k, v in data.items()
+        if isinstance(v, float | int) and not isinstance(v, bool) and not math.isfinite(v)
+    )
+    if bad:
+        raise RequestInvalid(
+            [
+                error(
+                    loc,
+                    "the numbers are out of range for the computation: "
+                    f"{', '.join(bad)} would not be finite",
+                )
+            ]
+        )
+    return data
+
+
 def budgets(req: BudgetsRequest) -> BudgetsResult:
     """Budgets of a free deployment (Eqs. 1-4)."""
     from spinweb.core.budgets import free_deployment
 
-    try:
+    with _reported(("system",)):
         system = req.system.to_core()
-    except InvalidInput as exc:
-        raise from_invalid_input(exc, ("system",)) from None
-    try:
+    with _reported(lambda field: () if field == "omega_0" else ("system",)):
         budget = free_deployment(system, req.omega_0)
-    except InvalidInput as exc:
-        raise from_invalid_input(exc) from None
-    return BudgetsResult.model_validate(_finite(budget.as_dict()))
+    return BudgetsResult.model_validate(_checked(budget.as_dict()))
 
 
 def flywheel(req: FlywheelRequest) -> FlywheelResult:
@@ -176,27 +244,24 @@ def flywheel(req: FlywheelRequest) -> FlywheelResult:
     from spinweb.core.budgets import inertia_final
     from spinweb.core.flywheel import size
 
-    try:
+    with _reported(("system",)):
         system = req.system.to_core()
-    except InvalidInput as exc:
-        raise from_invalid_input(exc, ("system",)) from None
-    try:
+        inertia_web = inertia_final(system)
+    with _reported(("material",)):
         material = req.material.to_core()
-    except InvalidInput as exc:
-        field = str(exc.field)
-        loc = () if field.startswith("material.") else ("material",)
-        raise from_invalid_input(exc, loc) from None
-    try:
+
+    def where(field: str) -> Loc:
+        if field == "inertia_web":  # derived from the system
+            return ("system",)
+        return _fixed(())(field)
+
+    with _reported(where):
         design = size(
             material,
             req.radius,
             req.safety_factor,
-            inertia_final(system),
+            inertia_web,
             req.omega_web_final,
             thickness=req.thickness,
         )
-    except InvalidInput as exc:
-        if exc.field == "inertia_web":  # derived from the system
-            raise from_invalid_input(exc, ("system",)) from None
-        raise from_invalid_input(exc) from None
-    return FlywheelResult.model_validate(_finite(design.as_dict()))
+    return FlywheelResult.model_validate(_checked(design.as_dict()))

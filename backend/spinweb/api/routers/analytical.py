@@ -16,6 +16,7 @@ from spinweb.schemas import (
     SimulateResult,
     service,
 )
+from spinweb.settings import Settings
 
 from ..deps import SettingsDep
 
@@ -31,8 +32,13 @@ EXAMPLES = {
 }
 
 
-def _run(req: SimulateRequest, max_samples: int, max_t_end: float, fmt: str) -> Response:
-    result = service.simulate(req, max_samples=max_samples, max_t_end=max_t_end)
+def _run(req: SimulateRequest, settings: Settings, fmt: str) -> Response:
+    result = service.simulate(
+        req,
+        max_samples=settings.max_samples,
+        max_t_end=settings.max_t_end,
+        max_steps=settings.max_steps,
+    )
     if fmt == "csv":
         return Response(
             result.to_csv(),
@@ -64,4 +70,4 @@ async def simulate(
     The integration runs in a worker thread, so the API keeps answering meanwhile. A run that
     the integrator could not finish still answers 200, with `status` < 0 and `message`.
     """
-    return await run_in_threadpool(_run, req, settings.max_samples, settings.max_t_end, format)
+    return await run_in_threadpool(_run, req, settings, format)
