@@ -10,7 +10,7 @@ PORT ?= 8000
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 PYTEST_ARGS ?=
 
-.PHONY: install run test lint format check bench clean
+.PHONY: install run test lint format check bench clean system-deps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,7 +35,11 @@ format: install
 	$(BIN)/ruff format backend tests
 	$(BIN)/ruff check --fix backend tests
 
-test: install lint
+# system packages the tests need (servers, browser), installed where missing
+system-deps:
+	@for f in scripts/system-deps-*.sh; do [ -f "$$f" ] && bash "$$f" || exit 1; done
+
+test: install lint system-deps
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 bench: install
