@@ -37,7 +37,7 @@ format: install
 
 # system packages the tests need (servers, browser), installed where missing
 system-deps:
-	@for f in scripts/system-deps-*.sh; do [ -f "$$f" ] && bash "$$f" || exit 1; done
+	@for f in scripts/system-deps-*.sh; do [ ! -f "$$f" ] || bash "$$f" || exit 1; done
 
 test: install lint system-deps
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
