@@ -5,6 +5,8 @@
     spinweb simulate REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb budgets REQ.json [-o OUT.json]
     spinweb flywheel REQ.json [-o OUT.json]
+    spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
+    spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb serve [--host 127.0.0.1] [--port 8000]
     spinweb --version
 
@@ -118,6 +120,49 @@ def _cmd_small(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cells_csv(cells: list[dict[str, Any]]) -> str:
+    """One row per cell; lists (violations) are left out, None is an empty field."""
+    if not cells:
+        return ""
+    keys = [k for k, v in cells[0].items() if not isinstance(v, list | dict)]
+    lines = [",".join(keys)]
+    for c in cells:
+        lines.append(",".join("" if c.get(k) is None else str(c.get(k)) for k in keys))
+    return "\n".join(lines) + "\n"
+
+
+def _cmd_grid(args: argparse.Namespace) -> int:
+    """``spinweb sizing`` and ``spinweb mission``: any grid size, with a progress bar."""
+    from spinweb.progress import ProgressBar
+    from spinweb.schemas import MissionRequest, SizingRequest, service
+    from spinweb.schemas.errors import RequestInvalid, format_error
+
+    model = SizingRequest if args.command == "sizing" else MissionRequest
+    req = _parse(model, args.request)
+    bar = ProgressBar(f"{args.command} {len(req.omega_max)}x{len(req.hub_radius)}")
+
+    def progress(done: int, total: int) -> None:
+        bar.update(done / total, f"{done}/{total} cells")
+
+    try:
+        if args.command == "sizing":
+            data = service.run_sizing(req, workers=args.workers, progress=progress)
+            cells = data["cells"]
+        else:
+            data = service.run_mission(req, workers=args.workers, progress=progress)
+            cells = data["candidates"]
+    except RequestInvalid as exc:
+        raise _InputError([format_error(e) for e in exc.errors]) from None
+    finally:
+        bar.close()
+    _write(args.output, service.dumps(data, indent=2))
+    if args.csv:
+        _write(args.csv, _cells_csv(cells))
+    for warning in data.get("warnings", []):
+        print(f"warning: {warning}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -157,6 +202,17 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
         p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
         p.set_defaults(func=_cmd_small)
+
+    for name, body in (
+        ("sizing", "POST /api/v1/sizing/torque-power, any grid size"),
+        ("mission", "POST /api/v1/sizing/mission, any grid size"),
+    ):
+        p = sub.add_parser(name, help=f"{name} (body of {body})", description=f"{name} of REQ.")
+        p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
+        p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
+        p.add_argument("--csv", metavar="OUT.csv", help="also write one row per cell as CSV")
+        p.add_argument("--workers", type=int, default=None, help="threads (default: cores)")
+        p.set_defaults(func=_cmd_grid)
 
     p = sub.add_parser("serve", help="serve the REST API", description="Serve the REST API.")
     p.add_argument("--host", default=None, help="bind address (default SPINWEB_HOST, 127.0.0.1)")

@@ -14,6 +14,7 @@ variable                   meaning (default)
 ``SPINWEB_MAX_SAMPLES``    most output samples of one simulation (100001, also the hard limit)
 ``SPINWEB_MAX_T_END``      longest simulated time [s] (1e6, also the hard limit)
 ``SPINWEB_MAX_STEPS``      most integrator steps of one analytical run (unset: the core's cap)
+``SPINWEB_MAX_SIZING_CELLS`` most cells of a synchronous sizing request (256)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -62,6 +63,14 @@ class Settings(BaseSettings):
         MAX_T_END, gt=0, le=MAX_T_END, description="Longest simulated time t_end [s]."
     )
 
+    max_sizing_cells: int = Field(
+        256,
+        ge=1,
+        description=(
+            "Most cells (omega_max x hub_radius) of a synchronous sizing request [-]; larger "
+            "grids run as jobs of kind 'sizing' (about 1 s per 64 cells on 2 cores)."
+        ),
+    )
     max_steps: int | None = Field(
         None,
         ge=1,

@@ -140,7 +140,7 @@ def test_flywheel_sized_by_eq8():
         ([0.1, -1.0], [1.0], "omega_max[1]"),
         ([math.nan], [1.0], "omega_max[0]"),
         ([0.1], [math.inf], "hub_radius[0]"),
-        ([0.1], [60.0], "hub_radius"),
+        ([0.1], [1.0, 60.0], "hub_radius[1]"),
     ],
 )
 def test_bad_grids(omega_max, hub_radius, field):

@@ -9,7 +9,7 @@ from spinweb.settings import Settings, get_settings
 
 from . import errors
 from .deps import ApiKeyDep
-from .routers import analytical, budgets, flywheel, health
+from .routers import analytical, budgets, flywheel, health, sizing
 
 API_PREFIX = "/api/v1"
 
@@ -40,4 +40,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(analytical.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(budgets.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(flywheel.router, prefix=API_PREFIX, dependencies=protected)
+    app.include_router(sizing.router, prefix=API_PREFIX, dependencies=protected)
     return app

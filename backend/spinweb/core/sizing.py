@@ -352,7 +352,12 @@ def torque_power_search(
         if w > MAX_RATE:
             raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
     rs = check_grid("hub_radius", hub_radius)
-    systems = [cell_system(system, r) for r in rs]
+    systems = []
+    for j, r in enumerate(rs):
+        try:
+            systems.append(cell_system(system, r))
+        except InvalidInput as exc:
+            raise InvalidInput(f"hub_radius[{j}]", exc.rule) from None
     jobs = [(i, j) for i in range(len(ws)) for j in range(len(rs))]
     total = len(jobs)
     cells: list[Cell | None] = [None] * total

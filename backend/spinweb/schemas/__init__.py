@@ -27,6 +27,14 @@ from .control import (
 )
 from .errors import RequestInvalid
 from .flywheel import FLYWHEEL_EXAMPLE, TI_6AL_4V, FlywheelRequest, FlywheelResult, MaterialSpec
+from .sizing import (
+    MISSION_EXAMPLE,
+    SIZING_EXAMPLE,
+    MissionRequest,
+    MissionResult,
+    SizingRequest,
+    SizingResult,
+)
 from .system import BUDGET_SYSTEM, PAPER_SYSTEM, SystemSpec
 
 __all__ = [
@@ -39,7 +47,9 @@ __all__ = [
     "LAWS",
     "MAX_SAMPLES",
     "MAX_T_END",
+    "MISSION_EXAMPLE",
     "PAPER_SYSTEM",
+    "SIZING_EXAMPLE",
     "TI_6AL_4V",
     "BudgetsRequest",
     "BudgetsResult",
@@ -48,6 +58,8 @@ __all__ = [
     "FlywheelRequest",
     "FlywheelResult",
     "MaterialSpec",
+    "MissionRequest",
+    "MissionResult",
     "NoControl",
     "RequestInvalid",
     "ScheduledControl",
@@ -56,6 +68,8 @@ __all__ = [
     "SimulateSummary",
     "SimulationFlywheel",
     "SimulationParams",
+    "SizingRequest",
+    "SizingResult",
     "SpinUpControl",
     "SystemSpec",
 ]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
@@ -24,6 +25,7 @@ from .budgets import BudgetsRequest, BudgetsResult
 from .control import DroopControl, NoControl, ScheduledControl, SpinUpControl
 from .errors import Loc, RequestInvalid, error, from_invalid_input, normalize
 from .flywheel import FlywheelRequest, FlywheelResult
+from .sizing import MissionRequest, SizingRequest
 from .system import SystemSpec
 
 M = TypeVar("M", bound=BaseModel)
@@ -265,3 +267,135 @@ def flywheel(req: FlywheelRequest) -> FlywheelResult:
             thickness=req.thickness,
         )
     return FlywheelResult.model_validate(_checked(design.as_dict()))
+
+
+def _grid_loc(field: str) -> Loc:
+    """A core field such as ``omega_max[3]`` or ``hub_radius`` as a body path."""
+    m = re.fullmatch(r"(\w+)\[(\d+)\]", field)
+    if m:
+        return (m.group(1), int(m.group(2)))
+    return tuple(p for p in field.split(".") if p)
+
+
+def _reported_grid() -> Any:
+    @contextmanager
+    def ctx() -> Iterator[None]:
+        try:
+            yield
+        except InvalidInput as exc:
+            raise RequestInvalid([error(_grid_loc(str(exc.field)), exc.rule)]) from None
+        except ArithmeticError as exc:
+            raise RequestInvalid(
+                [error((), f"the numbers are out of range for the computation ({exc})")]
+            ) from None
+
+    return ctx()
+
+
+def check_cells(req: SizingRequest | MissionRequest, max_cells: int | None) -> None:
+    """A synchronous request may hold at most ``max_cells`` cells (a setting)."""
+    if max_cells is not None and req.cells > max_cells:
+        raise RequestInvalid(
+            [
+                error(
+                    ("omega_max",),
+                    f"the grid has {len(req.omega_max)} x {len(req.hub_radius)} = {req.cells} "
+                    f"cells, more than the limit of {max_cells} for a synchronous request "
+                    "(SPINWEB_MAX_SIZING_CELLS); submit it as a job of kind 'sizing'",
+                    "too_many_cells",
+                    limit=max_cells,
+                    cells=req.cells,
+                )
+            ]
+        )
+
+
+def _criteria(req: SizingRequest | MissionRequest) -> Any:
+    from spinweb.core.sizing import Criteria
+
+    with _reported(("criteria",)):
+        return Criteria(**req.criteria.model_dump())
+
+
+def run_sizing(
+    req: SizingRequest,
+    *,
+    max_cells: int | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> dict[str, Any]:
+    """The Fig. 14 search of a validated request; a JSON-ready dict (non-finite as null)."""
+    from spinweb.core.sizing import FlywheelSpec, torque_power_search
+
+    check_cells(req, max_cells)
+    with _reported(("system",)):
+        system = req.system.to_core()
+    criteria = _criteria(req)
+    fw = req.flywheel
+    with _reported(("flywheel",)):
+        material = fw.material.to_core() if fw.material is not None else None
+        spec = FlywheelSpec(
+            inertia=fw.inertia,
+            material=material,
+            radius=fw.radius,
+            safety_factor=fw.safety_factor,
+            omega_web_final=fw.omega_web_final,
+        )
+    with _reported_grid():
+        result = torque_power_search(
+            system,
+            req.omega_max,
+            req.hub_radius,
+            criteria=criteria,
+            flywheel=spec,
+            tolerance=req.tolerance,
+            rtol=req.rtol,
+            workers=workers,
+            progress=progress,
+            cancel=cancel,
+        )
+    return _finite(result.as_dict())
+
+
+def run_mission(
+    req: MissionRequest,
+    *,
+    max_cells: int | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Inverse mission sizing of a validated request; a JSON-ready dict."""
+    from spinweb.core.mission import Mission, size_mission
+
+    check_cells(req, max_cells)
+    with _reported(("system",)):
+        system = req.system.to_core()
+    criteria = _criteria(req)
+    with _reported(("flywheel", "material")):
+        material = req.flywheel.material.to_core()
+    r = req.requirements
+    with _reported(("requirements",)):
+        mission = Mission(
+            t_deployed_max=r.t_deployed_max,
+            t_deployed_min=r.t_deployed_min,
+            torque_limit=r.torque_limit,
+            power_limit=r.power_limit,
+            omega_web_final=r.omega_web_final,
+            rank_by=r.rank_by,
+            material=material,
+            flywheel_radius=req.flywheel.radius,
+            safety_factor=req.flywheel.safety_factor,
+        )
+    with _reported_grid():
+        result = size_mission(
+            system,
+            mission,
+            req.omega_max,
+            req.hub_radius,
+            criteria=criteria,
+            tolerance=req.tolerance,
+            workers=workers,
+            progress=progress,
+        )
+    return _finite(result.as_dict())

@@ -1,0 +1,74 @@
+"""``POST /api/v1/sizing/torque-power`` (Fig. 14) and ``POST /api/v1/sizing/mission``."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body
+from fastapi.responses import Response
+from starlette.concurrency import run_in_threadpool
+
+from spinweb.schemas import (
+    MISSION_EXAMPLE,
+    SIZING_EXAMPLE,
+    MissionRequest,
+    MissionResult,
+    SizingRequest,
+    SizingResult,
+    service,
+)
+
+from ..deps import SettingsDep
+
+router = APIRouter(prefix="/sizing", tags=["sizing"])
+
+_422 = {422: {"description": "Bad input or too many cells; `loc` names the field."}}
+
+
+def _json(data: dict[str, Any]) -> Response:
+    return Response(service.dumps(data), media_type="application/json")
+
+
+@router.post(
+    "/torque-power",
+    response_model=SizingResult,
+    summary="Least droop torque and its power per (omega_max, r_h) cell (Fig. 14)",
+    responses=_422,
+)
+async def torque_power(
+    req: Annotated[
+        SizingRequest,
+        Body(openapi_examples={"fig14": {"summary": "Fig. 14 grid", "value": SIZING_EXAMPLE}}),
+    ],
+    settings: SettingsDep,
+) -> Response:
+    """For each cell, the least `M_max` of the droop law (Eq. 7) that deploys the arms by the
+    criteria of design.md §3, found by bracketing and bisection; with t_1, peak powers and
+    energy. Up to `SPINWEB_MAX_SIZING_CELLS` cells answer here; larger grids are refused with
+    422 and run as jobs of kind `sizing`. Runs in worker threads, cells in parallel."""
+    data = await run_in_threadpool(service.run_sizing, req, max_cells=settings.max_sizing_cells)
+    return _json(data)
+
+
+@router.post(
+    "/mission",
+    response_model=MissionResult,
+    summary="Feasible (omega_max, r_h) for a mission's limits, and the least-energy design",
+    responses=_422,
+)
+async def mission(
+    req: Annotated[
+        MissionRequest,
+        Body(
+            openapi_examples={
+                "mission": {"summary": "10 min, 10 N m, 20 kW", "value": MISSION_EXAMPLE}
+            }
+        ),
+    ],
+    settings: SettingsDep,
+) -> Response:
+    """Every candidate is searched as in Fig. 14 with its least flywheel (Eqs. 8-9) and
+    checked against the time window, the torque and power limits and the flywheel's burst
+    speed; infeasible ones name their binding limit."""
+    data = await run_in_threadpool(service.run_mission, req, max_cells=settings.max_sizing_cells)
+    return _json(data)
