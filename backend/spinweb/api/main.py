@@ -7,7 +7,7 @@ from fastapi import FastAPI
 from spinweb import __version__
 from spinweb.settings import Settings, get_settings
 
-from . import errors
+from . import docs, errors
 from .deps import ApiKeyDep
 from .routers import analytical, budgets, flywheel, health, sizing
 
@@ -29,12 +29,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         title="spinweb",
         version=__version__,
         description=DESCRIPTION,
-        docs_url="/docs",
-        redoc_url="/redoc",
+        docs_url=None,  # served from local files by docs.mount (no CDN)
+        redoc_url=None,
         openapi_url="/openapi.json",
     )
     app.state.settings = settings
     errors.install(app)
+    docs.mount(app)
     app.include_router(health.router, prefix=API_PREFIX)
     protected = [ApiKeyDep]
     app.include_router(analytical.router, prefix=API_PREFIX, dependencies=protected)
