@@ -7,6 +7,7 @@
     spinweb flywheel REQ.json [-o OUT.json]
     spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
+    spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--estimate]
     spinweb serve [--host 127.0.0.1] [--port 8000]
     spinweb --version
 
@@ -163,6 +164,46 @@ def _cmd_grid(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_fe(args: argparse.Namespace) -> int:
+    """``spinweb fe``: the explicit FE model with a progress bar; Ctrl-C stops it cleanly."""
+    import threading
+
+    from spinweb.core.errors import InvalidInput
+    from spinweb.core.fe import FEParams, estimate, run
+    from spinweb.progress import ProgressBar
+    from spinweb.schemas.service import dumps
+
+    data = _read_json(args.request)
+    if isinstance(data, dict) and "params" in data and data.get("kind", "fe") == "fe":
+        data = data["params"]  # a whole job body
+    try:
+        params = FEParams.from_dict(data)
+        est = estimate(params)
+    except InvalidInput as exc:
+        raise _InputError([f"{exc.field}: {exc.rule}"]) from None
+    if args.estimate:
+        _write(args.output, dumps(est, indent=2))
+        return EXIT_OK
+    stop = threading.Event()
+    bar = ProgressBar("fe")
+    try:
+        result = run(params, progress=bar.update, cancel=stop.is_set)
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        stop.set()
+        raise
+    finally:
+        bar.close()
+    _write(args.output, dumps(result.to_dict()))
+    if args.csv:
+        _write(args.csv, result.to_csv())
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    if result.status != "succeeded":
+        print(f"error: the FE run {result.status}: {result.message}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -213,6 +254,19 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--csv", metavar="OUT.csv", help="also write one row per cell as CSV")
         p.add_argument("--workers", type=int, default=None, help="threads (default: cores)")
         p.set_defaults(func=_cmd_grid)
+
+    p = sub.add_parser(
+        "fe",
+        help="run the 3D finite-element model (the params of an fe job)",
+        description="Run the explicit FE deployment of REQ (JSON: an fe job's params).",
+    )
+    p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
+    p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
+    p.add_argument("--csv", metavar="OUT.csv", help="also write the time series as CSV")
+    p.add_argument(
+        "--estimate", action="store_true", help="print the size and cost of the run, do not run"
+    )
+    p.set_defaults(func=_cmd_fe)
 
     p = sub.add_parser("serve", help="serve the REST API", description="Serve the REST API.")
     p.add_argument("--host", default=None, help="bind address (default SPINWEB_HOST, 127.0.0.1)")

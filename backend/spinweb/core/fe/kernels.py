@@ -1,0 +1,349 @@
+"""Compiled kernels of the explicit FE solver (numba, ``nogil``, cached).
+
+One step of :func:`advance_jit` (central difference, positions at integer steps ``x^n``,
+velocities at half steps ``v^{n-1/2}``):
+
+1. **Cables.** Corotational truss with the no-compression law (Eq. 30):
+   ``N = max(k (l - l0) + beta k dl/dt, 0)`` for ``l > l0`` else 0, ``k = E A / l0``,
+   along the current chord (central forces, so angular momentum is conserved exactly).
+2. **Lift-off.** A node in contact stays on the hub while the cables do not pull it off:
+   it is released when the outward radial cable force exceeds ``(hold - 1) m omega^2 r``
+   (``hold = 1``: the hub holds a wound node against its own centrifugal force and lets it go
+   as soon as the cables pull it outward; docs/fe.md, "Hold of the coil").
+3. **Hub.** Hub and attached (tied or in contact) nodes rotate as one rigid body. With
+   ``I = sum m r^2`` of the attached nodes, the step solves
+   ``J_h w + I sin(w dt) / dt = J_h w_prev + sum m (x^n x v^{n-1/2})_z + dt (M + tau)``
+   for the new rate ``w`` (a few Newton iterations), ``tau`` the cables' torque on the
+   attached nodes. This is the discrete angular momentum balance of the constrained
+   leapfrog, so ``L = J_h w + sum m (x x v)_z`` changes exactly by ``M dt`` per step, contact
+   events included. The droop torque uses the mid-step rate ``(w_prev + w) / 2``.
+4. **Update.** Free nodes: ``v += dt F / m``, ``x += dt v``. Attached nodes: rotated by
+   ``w dt`` (so they stay on the hub surface), ``v`` = chord velocity. A free node that ends
+   inside the hub sticks (coil-back): it is put on the surface and keeps its angular
+   momentum about the axis, the hub absorbs the rest at the next step (perfectly inelastic).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import njit
+from ..control import (
+    C_LAW,
+    C_OFF_TIME,
+    C_OMEGA_MAX,
+    C_RAMP_TIME,
+    C_TORQUE,
+    C_TORQUE_MAX,
+    LAW_DROOP,
+    LAW_SCHEDULED,
+    LAW_SPIN_UP,
+)
+
+# hub state array
+H_THETA = 0  # hub angle at x^n [rad]
+H_OMEGA = 1  # hub rate at the last half step [rad/s]
+H_OMEGA_PREV = 2  # hub rate one half step earlier [rad/s]
+H_J = 3  # J_h [kg m^2]
+H_WORK = 4  # work of the torque, sum M w dt [J]
+H_WORK_ABS = 5  # sum |M w| dt [J]
+H_TORQUE = 6  # torque of the last step [N m]
+H_SWITCHED = 7  # 1 once the scheduled law has switched off
+H_CAPTURES = 8  # count of nodes that stuck to the hub
+H_RELEASES = 9  # count of nodes that lifted off
+H_SIZE = 10
+
+LIFT_OFF_NOISE = 1e-8  # [N] least outward pull that lifts a node off (rounding of cables at rest)
+
+# diagnostics output
+D_KINETIC = 0
+D_STRAIN = 1
+D_ANGMOM = 2
+D_TAUT = 3  # elements in tension (internal hub elements left out)
+D_COUNTED = 4  # elements counted for the taut fraction
+D_HUB_TENSION = 5  # sum of tensions of elements from an attached to a free node
+D_OMEGA = 6  # hub rate at x^n (extrapolated from the half steps)
+D_ATTACHED = 7  # attached (tied + contact) nodes
+D_SIZE = 8
+
+
+# fast-math without 'nnan'/'ninf': non-finite values must survive to the instability check
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
+    """Add the truss forces (Eq. 30, with stiffness-proportional damping ``beta``) to ``force``.
+
+    ``f = k (1 - l0 / l)`` per unit chord vector for ``l > l0``; equal and opposite on the two
+    nodes, along the chord. With ``use_ez`` the chord's z gets the element's offset ``ez``
+    (held groups, :meth:`Model.grouped`).
+    """
+    E = elem.shape[0]
+    damped = beta > 0.0
+    for e in range(E):
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        l2 = dx * dx + dy * dy + dz * dz
+        L0 = l0[e]
+        if l2 > L0 * L0:
+            il = 1.0 / math.sqrt(l2)
+            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            if damped:
+                rate = (
+                    dx * (v[b, 0] - v[a, 0]) + dy * (v[b, 1] - v[a, 1]) + dz * (v[b, 2] - v[a, 2])
+                ) * il
+                f = max(f + beta * kel[e] * rate * il, 0.0)
+            fx = f * dx
+            fy = f * dy
+            fz = f * dz
+            force[a, 0] += fx
+            force[a, 1] += fy
+            force[a, 2] += fz
+            force[b, 0] -= fx
+            force[b, 1] -= fy
+            force[b, 2] -= fz
+
+
+@njit(nogil=True, cache=True)
+def advance_jit(
+    x,
+    v,
+    vprev,
+    mass,
+    inv_mass,
+    flag,
+    elem,
+    l0,
+    kel,
+    ez,
+    use_ez,
+    beta,
+    force,
+    hub,
+    ctrl,
+    dt,
+    nsteps,
+    r_h,
+    hold,
+    t0,
+):
+    """Advance ``nsteps`` central-difference steps from time ``t0`` (in place).
+
+    ``x`` (P, 3) positions at ``t0``; ``v`` velocities at ``t0 - dt/2``; ``vprev`` receives
+    the velocities one step before the last; ``force`` (P, 3) must be zero on entry and is
+    zero on exit. Returns the number of steps done (fewer when the hub rate turns non-finite).
+    """
+    P = x.shape[0]
+    elem.shape[0]
+    theta = hub[H_THETA]
+    om = hub[H_OMEGA]
+    J = hub[H_J]
+    law = int(ctrl[C_LAW])
+    tmax = ctrl[C_TORQUE_MAX]
+    ommax = ctrl[C_OMEGA_MAX]
+    toff = ctrl[C_OFF_TIME]
+    ramp = ctrl[C_RAMP_TIME]
+    tq = ctrl[C_TORQUE]
+    rh2 = r_h * r_h
+    work = hub[H_WORK]
+    work_abs = hub[H_WORK_ABS]
+    captures = hub[H_CAPTURES]
+    releases = hub[H_RELEASES]
+    torque = hub[H_TORQUE]
+    switched = hub[H_SWITCHED]
+    done = 0
+    for step in range(nsteps):
+        t = t0 + step * dt
+        # 1. cable forces
+        cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force)
+        # 2. lift-off and the rigid body's sums
+        I_att = 0.0
+        L_att = 0.0
+        tau = 0.0
+        om2 = om * om
+        for i in range(P):
+            fl = flag[i]
+            if fl == 0:
+                continue
+            xi = x[i, 0]
+            yi = x[i, 1]
+            if fl == 1:
+                r = math.sqrt(xi * xi + yi * yi)
+                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
+                if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
+                    flag[i] = 0
+                    releases += 1.0
+                    continue
+            I_att += mass[i] * (xi * xi + yi * yi)
+            L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+            tau += xi * force[i, 1] - yi * force[i, 0]
+        # 3. hub rate at the next half step
+        rhs = J * om + L_att + dt * tau
+        if law == LAW_SPIN_UP:
+            th = t + 0.5 * dt
+            w = ommax * th / ramp if th < ramp else ommax
+            torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
+        else:
+            cM = 0.0
+            M0 = 0.0
+            if law == LAW_DROOP:
+                if t < toff:
+                    cM = 0.5 * tmax / ommax
+                    M0 = tmax * (1.0 - 0.5 * om / ommax)
+            elif law == LAW_SCHEDULED:
+                if switched == 0.0:
+                    M0 = tq
+            target = rhs + dt * M0
+            w = om
+            for _it in range(8):
+                g = J * w + I_att * math.sin(w * dt) / dt + dt * cM * w - target
+                gp = J + I_att * math.cos(w * dt) + dt * cM
+                dw = g / gp
+                w -= dw
+                if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
+                    break
+            torque = M0 - cM * w
+        wm = 0.5 * (om + w)
+        work += torque * wm * dt
+        work_abs += abs(torque * wm) * dt
+        if not math.isfinite(w):
+            om = w
+            break
+        # 4. update
+        dth = w * dt
+        c = math.cos(dth)
+        s = math.sin(dth)
+        if step == nsteps - 1:
+            for i in range(P):
+                vprev[i, 0] = v[i, 0]
+                vprev[i, 1] = v[i, 1]
+                vprev[i, 2] = v[i, 2]
+        for i in range(P):
+            if flag[i] == 0:
+                im = dt * inv_mass[i]
+                v[i, 0] += force[i, 0] * im
+                v[i, 1] += force[i, 1] * im
+                v[i, 2] += force[i, 2] * im
+                x[i, 0] += dt * v[i, 0]
+                x[i, 1] += dt * v[i, 1]
+                x[i, 2] += dt * v[i, 2]
+                r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+                if r2 < rh2:
+                    # coil-back: stick to the surface, keep the angular momentum about z
+                    lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
+                    r = math.sqrt(r2)
+                    if r > 0.0:
+                        sc = r_h / r
+                        x[i, 0] *= sc
+                        x[i, 1] *= sc
+                    else:
+                        x[i, 0] = r_h
+                    wn = lz / rh2
+                    v[i, 0] = -wn * x[i, 1]
+                    v[i, 1] = wn * x[i, 0]
+                    v[i, 2] = 0.0
+                    flag[i] = 1
+                    captures += 1.0
+            else:
+                xo = x[i, 0]
+                yo = x[i, 1]
+                xn = c * xo - s * yo
+                yn = s * xo + c * yo
+                v[i, 0] = (xn - xo) / dt
+                v[i, 1] = (yn - yo) / dt
+                v[i, 2] = 0.0
+                x[i, 0] = xn
+                x[i, 1] = yn
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
+            force[i, 2] = 0.0
+        theta += dth
+        hub[H_OMEGA_PREV] = om
+        om = w
+        done += 1
+    hub[H_THETA] = theta
+    hub[H_OMEGA] = om
+    hub[H_WORK] = work
+    hub[H_WORK_ABS] = work_abs
+    hub[H_TORQUE] = torque
+    hub[H_CAPTURES] = captures
+    hub[H_RELEASES] = releases
+    return done
+
+
+@njit(nogil=True, cache=True)
+def diagnostics_jit(x, v, vprev, mass, flag, elem, l0, kel, ez, use_ez, internal, hub, dt, tension):
+    """Energies, angular momentum and tension statistics of the current state.
+
+    The energies are the central-difference scheme's own (the "shadow" energy it conserves
+    for a linear system, without the O(dt^2) oscillation of other forms), taken one step
+    back at ``x^{n-1} = x^n - dt v^{n-1/2}``: kinetic ``sum m v^{n-3/2} . v^{n-1/2} / 2``
+    (and ``J w^{n-3/2} w^{n-1/2} / 2`` for the hub), strain at ``x^{n-1}``. The angular
+    momentum ``J w^{n-1/2} + sum m (x^n x v^{n-1/2})_z`` is what the integrator conserves
+    exactly. ``tension`` (E,) receives the element forces at ``x^n`` [N]; the hub rate at
+    ``x^n`` is extrapolated from the two last half steps.
+    """
+    P = x.shape[0]
+    E = elem.shape[0]
+    out = np.zeros(D_SIZE)
+    om = hub[H_OMEGA]
+    omp = hub[H_OMEGA_PREV]
+    J = hub[H_J]
+    ke = 0.5 * J * om * omp
+    lz = J * om
+    n_att = 0.0
+    for i in range(P):
+        ke += (
+            0.5 * mass[i] * (v[i, 0] * vprev[i, 0] + v[i, 1] * vprev[i, 1] + v[i, 2] * vprev[i, 2])
+        )
+        lz += mass[i] * (x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0])
+        if flag[i] != 0:
+            n_att += 1.0
+    se = 0.0
+    taut = 0.0
+    counted = 0.0
+    hub_t = 0.0
+    for e in range(E):
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+        N = 0.0
+        if ln > l0[e]:
+            N = kel[e] * (ln - l0[e])
+        tension[e] = N
+        qx = dx - dt * (v[b, 0] - v[a, 0])
+        qy = dy - dt * (v[b, 1] - v[a, 1])
+        qz = dz - dt * (v[b, 2] - v[a, 2])
+        lm = math.sqrt(qx * qx + qy * qy + qz * qz)
+        if lm > l0[e]:
+            se += 0.5 * kel[e] * (lm - l0[e]) ** 2
+        if not internal[e]:
+            counted += 1.0
+            if ln > l0[e] * (1.0 + 1e-12):
+                taut += 1.0
+        fa = flag[a] != 0
+        fb = flag[b] != 0
+        if fa != fb:
+            hub_t += N
+    out[D_KINETIC] = ke
+    out[D_STRAIN] = se
+    out[D_ANGMOM] = lz
+    out[D_TAUT] = taut
+    out[D_COUNTED] = counted
+    out[D_HUB_TENSION] = hub_t
+    out[D_OMEGA] = 1.5 * om - 0.5 * omp
+    out[D_ATTACHED] = n_att
+    return out

@@ -1,0 +1,321 @@
+"""Inputs of an FE run (the ``params`` of an ``fe`` job, design.md §5) and their validation.
+
+Every rule violation raises :class:`~spinweb.core.errors.InvalidInput` naming the field with
+its path (``"mesh_width"``, ``"cable.youngs_modulus"``, ``"simulation.t_end"``, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..control import Control
+from ..errors import InvalidInput, finite, non_negative, positive
+from ..system import System
+
+DEPLOYMENTS = ("one_step", "two_step", "arms")
+INITIAL_STATES = ("folded", "deployed")
+FOLDS = ("accordion", "flat")
+
+DEFAULT_MESH_WIDTH = 2.5  # [m], the paper's FE mesh
+DEFAULT_YOUNGS_MODULUS = 180e9  # [Pa], Zylon
+DEFAULT_DENSITY = 1540.0  # [kg/m^3], Zylon
+DEFAULT_CFL = 0.8  # safety factor on the CFL-stable step (docs/fe.md, "Time step")
+DEFAULT_SNAPSHOTS = 50
+MAX_SNAPSHOTS = 500
+DEFAULT_SAMPLES = 1001
+MAX_SAMPLES = 100_001
+MAX_T_END = 1.0e5  # [s]; the job queue bounds the cost with estimate()
+MAX_CELLS = 400  # most grid cells along a side (S / w)
+DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (design.md §4: 40-80)
+MAX_ARM_ELEMENTS = 2000
+MAX_CFL = 4.0  # > 1 is unstable; allowed only to exercise the instability check
+
+_TOP_KEYS = {
+    "system",
+    "control",
+    "simulation",
+    "deployment",
+    "release_time",
+    "release_control",
+    "mesh_width",
+    "cable",
+    "damping",
+    "cfl",
+    "snapshots",
+    "arm_elements",
+    "hold_factor",
+    "coil_prestrain",
+    "initial_state",
+    "fold",
+}
+_SIM_KEYS = {"t_end", "omega_0", "initial_length", "samples"}
+_CABLE_KEYS = {"youngs_modulus", "density"}
+
+
+def _mapping(name: str, value: object) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InvalidInput(name, "must be an object")
+    return value
+
+
+def _no_unknown(prefix: str, given: Mapping[str, Any], allowed: set[str]) -> None:
+    for key in given:
+        if key not in allowed:
+            raise InvalidInput(f"{prefix}{key}", "is not a known field")
+
+
+def _integer(name: str, value: object, lo: int, hi: int) -> int:
+    if isinstance(value, bool):
+        raise InvalidInput(name, "must be an integer")
+    v = finite(name, value)
+    if v != int(v):
+        raise InvalidInput(name, "must be an integer")
+    if not lo <= int(v) <= hi:
+        raise InvalidInput(name, f"must be between {lo} and {hi}")
+    return int(v)
+
+
+def _build(cls: type, prefix: str, data: Mapping[str, Any]) -> Any:
+    try:
+        return cls(**dict(data))
+    except InvalidInput as exc:
+        raise InvalidInput(f"{prefix}{exc.field}", exc.rule) from exc
+    except TypeError as exc:  # unknown or missing keyword
+        raise InvalidInput(prefix.rstrip("."), f"has an unknown or missing field ({exc})") from exc
+
+
+@dataclass(frozen=True)
+class FEParams:
+    """Validated inputs of an FE run (SI units).
+
+    Attributes
+    ----------
+    system, control
+        The physical system and the hub control law (as for the analytical model).
+    t_end : float
+        Simulated time [s].
+    omega_0 : float
+        Initial rigid spin of hub and folded web [rad/s] (``simulation.omega_0``; defaults as
+        in design.md §2: ``omega_max`` for droop, 0 for spin_up, required otherwise).
+    samples : int
+        Points of the uniform output grid over ``[0, t_end]``.
+    deployment : {"one_step", "two_step", "arms"}
+    release_time : float or None
+        ``two_step`` only: time [s] at which the held arms release the web.
+    release_control : Control or None
+        ``two_step`` only: law applied after the release (default: ``control``), e.g. the
+        paper's step 2* with 1260 N m and 0.125 rad/s.
+    mesh_width : float
+        Grid spacing ``w`` [m] of the web; ``S / w`` must be an even integer.
+    youngs_modulus, density : float
+        Cable material [Pa], [kg/m^3]; the cross-section follows from ``web_mass``.
+    damping : float
+        Stiffness-proportional damping as a fraction of critical at the mesh's top
+        frequency (0 = undamped, the default).
+    cfl : float
+        Safety factor on the CFL-stable time step.
+    snapshots : int
+        Number of stored node-position snapshots (uniform in time, 0 = none).
+    arm_elements : int
+        ``arms`` only: truss elements per arm.
+    hold_factor : float
+        Strength of the coil hold as a multiple of a node's centripetal force (docs/fe.md).
+    coil_prestrain : float
+        Strain of the wound cables in the fold (0 = wound at rest length).
+    fold : {"accordion", "flat"}
+        Web fold across the arms: ``accordion`` (each level zigzags along the hub axis with
+        fold lines ``2 w`` apart, every cable at rest length) or ``flat`` (all nodes of a
+        level at one point, the web stays in the plane).
+    initial_state : {"folded", "deployed"}
+        ``deployed`` starts from the flat square (web) or straight radial arms, spinning
+        rigidly: a verification state, not a deployment.
+    """
+
+    system: System
+    control: Control
+    t_end: float
+    omega_0: float
+    samples: int = DEFAULT_SAMPLES
+    deployment: str = "one_step"
+    release_time: float | None = None
+    release_control: Control | None = None
+    mesh_width: float = DEFAULT_MESH_WIDTH
+    youngs_modulus: float = DEFAULT_YOUNGS_MODULUS
+    density: float = DEFAULT_DENSITY
+    damping: float = 0.0
+    cfl: float = DEFAULT_CFL
+    snapshots: int = DEFAULT_SNAPSHOTS
+    arm_elements: int = DEFAULT_ARM_ELEMENTS
+    hold_factor: float = 1.0
+    coil_prestrain: float = 0.0
+    initial_state: str = "folded"
+    fold: str = "accordion"
+    warnings: tuple[str, ...] = field(default=(), compare=False)
+
+    @classmethod
+    def from_dict(cls, params: Mapping[str, Any]) -> FEParams:
+        """Validate a params dict (design.md §5) into :class:`FEParams`."""
+        p = _mapping("params", params)
+        _no_unknown("", p, _TOP_KEYS)
+        if "system" not in p:
+            raise InvalidInput("system", "is required")
+        system = _build(System, "system.", _mapping("system", p["system"]))
+        control = _build(Control, "control.", _mapping("control", p.get("control") or {}))
+        sim = _mapping("simulation", p.get("simulation") or {})
+        _no_unknown("simulation.", sim, _SIM_KEYS)
+        notes: list[str] = []
+
+        t_end = positive("simulation.t_end", sim.get("t_end", 300.0))
+        if t_end > MAX_T_END:
+            raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
+        samples = _integer(
+            "simulation.samples", sim.get("samples", DEFAULT_SAMPLES), 2, MAX_SAMPLES
+        )
+        w0 = sim.get("omega_0")
+        if w0 is None:
+            w0 = control.default_omega_0()
+        if w0 is None:
+            raise InvalidInput("simulation.omega_0", f"is required for the {control.law!r} law")
+        omega_0 = non_negative("simulation.omega_0", w0)
+        if sim.get("initial_length") is not None:
+            notes.append(
+                "simulation.initial_length is ignored: the FE fold starts with one free "
+                "element at each arm tip"
+            )
+
+        deployment = p.get("deployment", "one_step") or "one_step"
+        if deployment not in DEPLOYMENTS:
+            raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
+        fold = p.get("fold", "accordion") or "accordion"
+        if fold not in FOLDS:
+            raise InvalidInput("fold", f"must be one of {', '.join(FOLDS)}")
+        initial_state = p.get("initial_state", "folded") or "folded"
+        if initial_state not in INITIAL_STATES:
+            raise InvalidInput("initial_state", f"must be one of {', '.join(INITIAL_STATES)}")
+
+        release_time = p.get("release_time")
+        release_control = None
+        if deployment == "two_step":
+            if release_time is None:
+                raise InvalidInput("release_time", "is required for the two_step deployment")
+            release_time = positive("release_time", release_time)
+            if release_time >= t_end:
+                raise InvalidInput("release_time", "must be before simulation.t_end")
+            if initial_state != "folded":
+                raise InvalidInput("initial_state", "two_step starts from the folded state")
+            rc = p.get("release_control")
+            if rc is not None:
+                release_control = _build(
+                    Control, "release_control.", _mapping("release_control", rc)
+                )
+        else:
+            if release_time is not None:
+                raise InvalidInput("release_time", "applies to the two_step deployment only")
+            if p.get("release_control") is not None:
+                raise InvalidInput("release_control", "applies to the two_step deployment only")
+
+        mesh_width = positive("mesh_width", p.get("mesh_width", DEFAULT_MESH_WIDTH))
+        if deployment != "arms":
+            if system.arms != 4:
+                raise InvalidInput(
+                    "system.arms", "the FE web fold has one arm per corner of the square: 4"
+                )
+            if system.arm_length is not None and not math.isclose(
+                system.arm_length, system.web_side / 2.0, rel_tol=1e-9
+            ):
+                raise InvalidInput(
+                    "system.arm_length", "the FE web fold fixes the arm length to S/2 (null)"
+                )
+            cells = system.web_side / mesh_width
+            n = round(cells)
+            if abs(cells - n) > 1e-9 * max(1.0, cells) or n % 2 != 0 or n < 2:
+                raise InvalidInput(
+                    "mesh_width",
+                    "web_side / mesh_width must be an even integer (a node at the centre)",
+                )
+            if n > MAX_CELLS:
+                raise InvalidInput("mesh_width", f"gives more than {MAX_CELLS} cells along a side")
+        cable = _mapping("cable", p.get("cable") or {})
+        _no_unknown("cable.", cable, _CABLE_KEYS)
+        E = positive("cable.youngs_modulus", cable.get("youngs_modulus", DEFAULT_YOUNGS_MODULUS))
+        rho = positive("cable.density", cable.get("density", DEFAULT_DENSITY))
+        if system.web_mass <= 0.0:
+            raise InvalidInput("system.web_mass", "must be greater than 0 for the FE model")
+
+        damping = p.get("damping", 0.0)
+        damping = non_negative("damping", 0.0 if damping is None else damping)
+        if damping >= 1.0:
+            raise InvalidInput("damping", "must be below 1 (a fraction of critical damping)")
+        cfl = positive("cfl", p.get("cfl", DEFAULT_CFL) or DEFAULT_CFL)
+        if cfl > MAX_CFL:
+            raise InvalidInput("cfl", f"must be at most {MAX_CFL:g}")
+        if cfl > 1.0:
+            notes.append(f"cfl = {cfl:g} > 1 exceeds the stable time step; expect an instability")
+        snapshots = _integer("snapshots", p.get("snapshots", DEFAULT_SNAPSHOTS), 0, MAX_SNAPSHOTS)
+        arm_elements = _integer(
+            "arm_elements", p.get("arm_elements", DEFAULT_ARM_ELEMENTS), 2, MAX_ARM_ELEMENTS
+        )
+        hold = non_negative("hold_factor", p.get("hold_factor", 1.0))
+        if hold > 1e6:
+            raise InvalidInput("hold_factor", "must be at most 1e6")
+        pre = non_negative("coil_prestrain", p.get("coil_prestrain", 0.0))
+        if pre > 0.01:
+            raise InvalidInput("coil_prestrain", "must be at most 0.01")
+        return cls(
+            system=system,
+            control=control,
+            t_end=t_end,
+            omega_0=omega_0,
+            samples=samples,
+            deployment=deployment,
+            release_time=release_time,
+            release_control=release_control,
+            mesh_width=mesh_width,
+            youngs_modulus=E,
+            density=rho,
+            damping=damping,
+            cfl=cfl,
+            snapshots=snapshots,
+            arm_elements=arm_elements,
+            hold_factor=hold,
+            coil_prestrain=pre,
+            initial_state=initial_state,
+            fold=fold,
+            warnings=tuple(notes),
+        )
+
+    @classmethod
+    def coerce(cls, params: FEParams | Mapping[str, Any]) -> FEParams:
+        """``params`` itself when already validated, else :meth:`from_dict`."""
+        return params if isinstance(params, FEParams) else cls.from_dict(params)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The inputs as a params dict (JSON-ready), the inverse of :meth:`from_dict`."""
+        return {
+            "system": self.system.as_dict(),
+            "control": self.control.as_dict(),
+            "simulation": {
+                "t_end": self.t_end,
+                "omega_0": self.omega_0,
+                "initial_length": None,
+                "samples": self.samples,
+            },
+            "deployment": self.deployment,
+            "release_time": self.release_time,
+            "release_control": None
+            if self.release_control is None
+            else self.release_control.as_dict(),
+            "mesh_width": self.mesh_width,
+            "cable": {"youngs_modulus": self.youngs_modulus, "density": self.density},
+            "damping": self.damping,
+            "cfl": self.cfl,
+            "snapshots": self.snapshots,
+            "arm_elements": self.arm_elements,
+            "hold_factor": self.hold_factor,
+            "coil_prestrain": self.coil_prestrain,
+            "initial_state": self.initial_state,
+            "fold": self.fold,
+        }

@@ -1,0 +1,148 @@
+"""The solver's step in plain numpy (vectorised), for cross-checks and the benchmark.
+
+:func:`advance_numpy` does what :func:`spinweb.core.fe.kernels.advance_jit` does, with the
+same arguments and the same arithmetic up to rounding, one array operation at a time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control import (
+    C_LAW,
+    C_OFF_TIME,
+    C_OMEGA_MAX,
+    C_RAMP_TIME,
+    C_TORQUE,
+    C_TORQUE_MAX,
+    LAW_DROOP,
+    LAW_SCHEDULED,
+    LAW_SPIN_UP,
+)
+from . import kernels as K
+
+
+def advance_numpy(
+    x: np.ndarray,
+    v: np.ndarray,
+    vprev: np.ndarray,
+    mass: np.ndarray,
+    inv_mass: np.ndarray,
+    flag: np.ndarray,
+    elem: np.ndarray,
+    l0: np.ndarray,
+    kel: np.ndarray,
+    ez: np.ndarray,
+    use_ez: bool,
+    beta: float,
+    force: np.ndarray,
+    hub: np.ndarray,
+    ctrl: np.ndarray,
+    dt: float,
+    nsteps: int,
+    r_h: float,
+    hold: float,
+    t0: float,
+) -> int:
+    """Numpy twin of :func:`~spinweb.core.fe.kernels.advance_jit` (in place)."""
+    a, b = elem[:, 0], elem[:, 1]
+    law = int(ctrl[C_LAW])
+    om = float(hub[K.H_OMEGA])
+    J = float(hub[K.H_J])
+    rh2 = r_h * r_h
+    for step in range(nsteps):
+        t = t0 + step * dt
+        d = x[b] - x[a]
+        if use_ez:
+            d[:, 2] += ez
+        ln = np.sqrt(np.einsum("ij,ij->i", d, d))
+        taut = ln > l0
+        f = np.zeros_like(ln)
+        f[taut] = np.maximum(kel[taut] * (1.0 - l0[taut] / ln[taut]), 0.0)
+        if beta > 0.0:
+            dv = v[b] - v[a]
+            rate = np.einsum("ij,ij->i", d, dv)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                extra = beta * kel * rate / (ln * ln)
+            f[taut] = np.maximum(f[taut] + extra[taut], 0.0)
+        fv = f[:, None] * d
+        force[:] = 0.0
+        np.add.at(force, a, fv)
+        np.subtract.at(force, b, fv)
+        # lift-off
+        on = flag == 1
+        r = np.sqrt(x[:, 0] ** 2 + x[:, 1] ** 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fr = (force[:, 0] * x[:, 0] + force[:, 1] * x[:, 1]) / r
+        lift = on & (fr > (hold - 1.0) * mass * om * om * r + K.LIFT_OFF_NOISE)
+        flag[lift] = 0
+        hub[K.H_RELEASES] += float(lift.sum())
+        att = flag != 0
+        xa, ya = x[att, 0], x[att, 1]
+        I_att = float(np.sum(mass[att] * (xa * xa + ya * ya)))
+        L_att = float(np.sum(mass[att] * (xa * v[att, 1] - ya * v[att, 0])))
+        tau = float(np.sum(xa * force[att, 1] - ya * force[att, 0]))
+        rhs = J * om + L_att + dt * tau
+        if law == LAW_SPIN_UP:
+            th = t + 0.5 * dt
+            ramp = ctrl[C_RAMP_TIME]
+            w = ctrl[C_OMEGA_MAX] * th / ramp if th < ramp else ctrl[C_OMEGA_MAX]
+            torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
+        else:
+            cM = 0.0
+            M0 = 0.0
+            if law == LAW_DROOP and t < ctrl[C_OFF_TIME]:
+                cM = 0.5 * ctrl[C_TORQUE_MAX] / ctrl[C_OMEGA_MAX]
+                M0 = ctrl[C_TORQUE_MAX] * (1.0 - 0.5 * om / ctrl[C_OMEGA_MAX])
+            elif law == LAW_SCHEDULED and hub[K.H_SWITCHED] == 0.0:
+                M0 = ctrl[C_TORQUE]
+            target = rhs + dt * M0
+            w = om
+            for _ in range(8):
+                g = J * w + I_att * math.sin(w * dt) / dt + dt * cM * w - target
+                dw = g / (J + I_att * math.cos(w * dt) + dt * cM)
+                w -= dw
+                if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
+                    break
+            torque = M0 - cM * w
+        wm = 0.5 * (om + w)
+        hub[K.H_WORK] += torque * wm * dt
+        hub[K.H_WORK_ABS] += abs(torque * wm) * dt
+        hub[K.H_TORQUE] = torque
+        if step == nsteps - 1:
+            vprev[:] = v
+        # update: free nodes
+        fr_ = ~att
+        v[fr_] += dt * force[fr_] * inv_mass[fr_, None]
+        x[fr_] += dt * v[fr_]
+        r2 = x[:, 0] ** 2 + x[:, 1] ** 2
+        cap = fr_ & (r2 < rh2)
+        if cap.any():
+            lz = x[cap, 0] * v[cap, 1] - x[cap, 1] * v[cap, 0]
+            sc = r_h / np.sqrt(r2[cap])
+            x[cap, 0] *= sc
+            x[cap, 1] *= sc
+            wn = lz / rh2
+            v[cap, 0] = -wn * x[cap, 1]
+            v[cap, 1] = wn * x[cap, 0]
+            v[cap, 2] = 0.0
+            flag[cap] = 1
+            hub[K.H_CAPTURES] += float(cap.sum())
+        # attached nodes: rigid rotation
+        dth = w * dt
+        c, s = math.cos(dth), math.sin(dth)
+        xo, yo = x[att, 0].copy(), x[att, 1].copy()
+        xn, yn = c * xo - s * yo, s * xo + c * yo
+        v[att, 0] = (xn - xo) / dt
+        v[att, 1] = (yn - yo) / dt
+        v[att, 2] = 0.0
+        x[att, 0] = xn
+        x[att, 1] = yn
+        hub[K.H_THETA] += dth
+        hub[K.H_OMEGA_PREV] = om
+        om = w
+    hub[K.H_OMEGA] = om
+    force[:] = 0.0
+    return nsteps

@@ -1,0 +1,176 @@
+"""Benchmark of the explicit FE solver (issue 4).
+
+The paper's one-step case (w = 2.5 m, 200 s simulated, E = 180 GPa, no stiffness or mass
+scaling) on one core: wall time, nanoseconds per element per step, peak memory, and the
+same step in plain numpy (:mod:`spinweb.core.fe.reference`) timed in the same run.
+
+    PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
+    PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "backend"))
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from spinweb.core.fe import estimate, reference, run, solver  # noqa: E402  # noqa: E402
+from spinweb.core.fe import kernels as K  # noqa: E402
+from spinweb.core.fe.fold import initial_velocity  # noqa: E402
+
+
+def case(t_end: float, mesh_width: float = 2.5) -> dict:
+    p = json.loads((ROOT / "examples" / "fe_one_step_droop.json").read_text())
+    p["simulation"]["t_end"] = t_end
+    p["simulation"]["samples"] = max(2, round(t_end * 5) + 1)
+    p["mesh_width"] = mesh_width
+    p["snapshots"] = 20
+    return p
+
+
+def cpu_model() -> str:
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float]:
+    """Seconds per step of the numba kernel and of the numpy twin, same model and state."""
+    pl = solver.plan(p)
+    m = pl.model
+    out = []
+    for fn, n in ((K.advance_jit, steps), (reference.advance_numpy, numpy_steps)):
+        st = solver._State(m, m.x, initial_velocity(m, pl.params.omega_0), m.flag)
+        hub = np.zeros(K.H_SIZE)
+        hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = pl.params.omega_0
+        hub[K.H_J] = m.hub_inertia
+        beta = 2.0 * pl.params.damping / m.omega_max()
+        args = [
+            st.x,
+            st.v,
+            st.vprev,
+            st.mass,
+            st.inv_mass,
+            st.flag,
+            st.elem,
+            st.l0,
+            st.kel,
+            st.ez,
+            st.use_ez,
+            beta,
+            st.force,
+            hub,
+            pl.params.control.pack(),
+            pl.dt,
+            1,
+            m.hub_radius,
+            1.0,
+            0.0,
+        ]
+        fn(*args)  # warm-up / compile
+        args[16] = n
+        t0 = time.perf_counter()
+        fn(*args)
+        out.append((time.perf_counter() - t0) / n)
+    return out[0], out[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="10 s simulated instead of 200 s")
+    ap.add_argument("--json", type=Path, help="write the figures to this file")
+    args = ap.parse_args()
+    t_end = 10.0 if args.quick else 200.0
+
+    t0 = time.perf_counter()
+    run(case(0.01))  # JIT compile (or load from numba's cache)
+    first_call = time.perf_counter() - t0
+
+    p = case(t_end)
+    est = estimate(p)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    r = run(p)
+    wall = time.perf_counter() - t0
+    _, peak_py = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    ne = est["elements"]
+    steps = r.summary["steps"]
+    ns = r.summary["kernel_time"] / (steps * ne) * 1e9
+
+    jit_step, np_step = time_numpy_step(p, 2000 if args.quick else 5000, 50 if args.quick else 200)
+
+    scaling = []
+    for w in (5.0, 2.5, 1.25):
+        e = estimate(case(200.0, w))
+        scaling.append(
+            {
+                "mesh_width": w,
+                "cells": round(100.0 / w),
+                "nodes": e["nodes"],
+                "elements": e["elements"],
+                "time_step": e["time_step"],
+                "steps": e["steps"],
+                "element_steps": e["element_steps"],
+                "predicted_wall_s": e["element_steps"] * ns * 1e-9,
+            }
+        )
+    res = {
+        "machine": {
+            "cpu": cpu_model(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+        "case": f"paper one-step, droop 126 N m / pi/10, w = 2.5 m, {t_end:g} s simulated",
+        "status": r.status,
+        "first_call_s": first_call,
+        "wall_s": wall,
+        "kernel_s": r.summary["kernel_time"],
+        "steps": steps,
+        "time_step_s": r.summary["time_step"],
+        "nodes": est["nodes"],
+        "elements": ne,
+        "ns_per_element_step": ns,
+        "numba_us_per_step": jit_step * 1e6,
+        "numpy_us_per_step": np_step * 1e6,
+        "numpy_over_numba": np_step / jit_step,
+        "peak_python_alloc_MB": peak_py / 1e6,
+        "peak_rss_MB": rss / 1e6,
+        "scaling": scaling,
+        "summary": {
+            k: r.summary[k]
+            for k in ("omega_hub_min", "t_deployed", "corner_radius_final", "taut_fraction_final")
+        },
+    }
+    print(json.dumps(res, indent=2))
+    if args.json:
+        args.json.write_text(json.dumps(res, indent=2))
+    if not args.quick and wall > 60.0:
+        print(f"WARNING: {wall:.1f} s > the 60 s target", file=sys.stderr)
+    if not math.isfinite(ns):
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()

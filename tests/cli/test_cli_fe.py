@@ -1,0 +1,47 @@
+"""``spinweb fe``: a small FE run from a request file, its estimate and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from spinweb.cli import main
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "fe_one_step_droop.json"
+
+
+def small_request(tmp_path):
+    d = json.loads(EXAMPLE.read_text())
+    d.update(mesh_width=10.0, simulation={"t_end": 3.0, "samples": 31}, snapshots=4)
+    f = tmp_path / "fe.json"
+    f.write_text(json.dumps(d))
+    return f
+
+
+def test_fe_run_writes_json_and_csv(tmp_path, capsys):
+    f = small_request(tmp_path)
+    out, csv = tmp_path / "out.json", tmp_path / "out.csv"
+    assert main(["fe", str(f), "-o", str(out), "--csv", str(csv)]) == 0
+    d = json.loads(out.read_text())
+    assert d["status"] == "succeeded" and len(d["t"]) == 31
+    for key in ("arm_length", "omega_hub", "angular_momentum", "taut_fraction", "snapshots"):
+        assert key in d
+    assert csv.read_text().splitlines()[0].startswith("t,arm_length")
+    assert "100%" in capsys.readouterr().err  # the progress bar
+
+
+def test_fe_estimate(tmp_path):
+    f = small_request(tmp_path)
+    out = tmp_path / "est.json"
+    assert main(["fe", str(f), "--estimate", "-o", str(out)]) == 0
+    est = json.loads(out.read_text())
+    assert est["nodes"] > 0 and est["steps"] > 0
+
+
+def test_fe_bad_input(tmp_path, capsys):
+    d = json.loads(EXAMPLE.read_text())
+    d["mesh_width"] = -1.0
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(d))
+    assert main(["fe", str(f)]) == 2
+    assert "mesh_width" in capsys.readouterr().err
