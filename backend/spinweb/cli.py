@@ -8,7 +8,8 @@
     spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--estimate]
-    spinweb serve [--host 127.0.0.1] [--port 8000]
+    spinweb serve [--host 127.0.0.1] [--port 8000] [--workers N]
+    spinweb worker [--threads 1]
     spinweb --version
 
 ``REQ.json`` is the body of the matching REST request (``-`` reads stdin); it goes through the
@@ -204,19 +205,73 @@ def _cmd_fe(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class _Stopped(Exception):
+    """SIGTERM reached ``spinweb serve`` (after uvicorn's graceful shutdown)."""
+
+
+def _raise_stopped(signum: int, frame: Any) -> None:
+    raise _Stopped()
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
+    """API + frontend (uvicorn) and ``SPINWEB_WORKERS`` local ``spinweb worker`` processes,
+    each restarted when it dies; SIGINT or SIGTERM stops all (running jobs are re-queued)."""
+    import signal
+
     import uvicorn
 
+    from spinweb.jobs.db import JobStore
+    from spinweb.jobs.worker import WorkerPool
     from spinweb.settings import get_settings
 
     settings = get_settings()
-    uvicorn.run(
-        "spinweb.api:app",
-        host=args.host or settings.host,
-        port=args.port or settings.port,
-        log_level=args.log_level,
-    )
+    assert settings.database_url
+    store = JobStore(settings.database_url)
+    try:
+        store.create_tables()  # once, before the API and the workers race for it
+    except Exception as exc:  # a database still starting: the API answers 503 meanwhile
+        print(f"warning: the job database is not available yet: {exc}", file=sys.stderr)
+    finally:
+        store.dispose()
+    n = settings.workers if args.workers is None else args.workers
+    pool = WorkerPool(n) if n > 0 else None
+    previous = signal.signal(signal.SIGTERM, _raise_stopped)
+    if pool is not None:
+        pool.start()
+    try:
+        uvicorn.run(
+            "spinweb.api:app",
+            host=args.host or settings.host,
+            port=args.port or settings.port,
+            log_level=args.log_level,
+        )
+    except _Stopped:
+        pass
+    finally:
+        if pool is not None:
+            pool.stop()
+        signal.signal(signal.SIGTERM, previous)
     return EXIT_OK
+
+
+def _cmd_worker(args: argparse.Namespace) -> int:
+    """A worker for the configured queue (Huey consumer, SIGINT: graceful stop)."""
+    import logging
+
+    from spinweb.jobs.worker import run_worker
+    from spinweb.settings import get_settings
+
+    logging.basicConfig(
+        level=getattr(logging, args.log_level.upper()),
+        format="%(asctime)s %(levelname)s [%(process)d] %(name)s: %(message)s",
+    )
+    if args.check:
+        from spinweb.jobs.worker import check
+
+        ok, message = check(get_settings())
+        print(message, file=sys.stdout if ok else sys.stderr)
+        return EXIT_OK if ok else EXIT_FAILED
+    return run_worker(get_settings(), threads=args.threads)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -268,7 +323,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_fe)
 
-    p = sub.add_parser("serve", help="serve the REST API", description="Serve the REST API.")
+    p = sub.add_parser(
+        "serve",
+        help="serve the REST API, the page and local job workers",
+        description="Serve the REST API and the page, with SPINWEB_WORKERS local workers.",
+    )
     p.add_argument("--host", default=None, help="bind address (default SPINWEB_HOST, 127.0.0.1)")
     p.add_argument("--port", type=int, default=None, help="port (default SPINWEB_PORT, 8000)")
     p.add_argument(
@@ -277,7 +336,33 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["critical", "error", "warning", "info", "debug"],
         help="uvicorn log level (default info)",
     )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default SPINWEB_WORKERS, the number of cores; 0: none)",
+    )
     p.set_defaults(func=_cmd_serve)
+
+    p = sub.add_parser(
+        "worker",
+        help="run a job worker for the configured queue",
+        description="Run jobs from SPINWEB_QUEUE_URL, records in SPINWEB_DATABASE_URL. "
+        "SIGINT stops gracefully (running jobs go back to the queue), SIGTERM at once.",
+    )
+    p.add_argument("--threads", type=int, default=1, help="jobs run at the same time (default 1)")
+    p.add_argument(
+        "--log-level",
+        default="info",
+        choices=["critical", "error", "warning", "info", "debug"],
+        help="log level (default info)",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="only check that the job database and the queue answer (exit 0), then exit",
+    )
+    p.set_defaults(func=_cmd_worker)
     return parser
 
 

@@ -15,6 +15,15 @@ variable                   meaning (default)
 ``SPINWEB_MAX_T_END``      longest simulated time [s] (1e6, also the hard limit)
 ``SPINWEB_MAX_STEPS``      most integrator steps of one analytical run (unset: the core's cap)
 ``SPINWEB_MAX_SIZING_CELLS`` most cells of a synchronous sizing request (256)
+``SPINWEB_MAX_QUEUED_JOBS``  most jobs waiting in the queue (100); more are refused (422)
+``SPINWEB_MAX_FE_NODE_STEPS`` largest FE job, nodes x time steps (1e12); larger: 422
+``SPINWEB_JOB_TIME_LIMIT``   wall time [s] of one job attempt (28800); then it fails
+``SPINWEB_JOB_MAX_ATTEMPTS`` attempts of a job whose worker was lost (3)
+``SPINWEB_HEARTBEAT_INTERVAL`` seconds between a running job's heartbeats (2)
+``SPINWEB_HEARTBEAT_TIMEOUT`` a running job silent this long [s] is retried or failed (60)
+``SPINWEB_MAX_RESULT_BYTES`` largest stored job result (268435456); larger: the job fails
+``SPINWEB_JOB_THREADS``      threads of one sizing job (cores / SPINWEB_WORKERS, >= 1)
+``SPINWEB_QUEUE_POLL_INTERVAL`` longest wait [s] of an idle worker between queue polls (1)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -80,6 +89,59 @@ class Settings(BaseSettings):
         ),
     )
 
+    # job queue (spinweb.jobs, docs/deploy.md)
+    max_queued_jobs: int = Field(
+        100, ge=1, description="Most jobs waiting in the queue; more are refused with 422 [-]."
+    )
+    max_fe_node_steps: float = Field(
+        1.0e12,
+        gt=0,
+        description=(
+            "Largest FE job: nodes x time steps of spinweb.core.fe.estimate [-]; larger "
+            "problems are refused with 422 and the estimate (the paper's case is 2.9e9)."
+        ),
+    )
+    job_time_limit: float = Field(
+        8 * 3600.0,
+        gt=0,
+        description="Wall time of one job attempt [s]; a job still running then fails.",
+    )
+    job_max_attempts: int = Field(
+        3,
+        ge=1,
+        description=(
+            "Attempts of a job whose worker stopped sending heartbeats (killed, lost) [-]; "
+            "after the last one the job fails with the reason."
+        ),
+    )
+    heartbeat_interval: float = Field(
+        2.0, gt=0, description="Seconds between the heartbeats of a running job [s]."
+    )
+    heartbeat_timeout: float = Field(
+        60.0,
+        gt=0,
+        description=(
+            "A running job without a heartbeat for this long is retried or failed [s]; "
+            "at least 3 heartbeat intervals."
+        ),
+    )
+    max_result_bytes: int = Field(
+        256 * 1024 * 1024,
+        ge=1,
+        description="Largest stored result (JSON + CSV) [bytes]; a larger one fails the job.",
+    )
+    job_threads: int | None = Field(
+        None,
+        ge=1,
+        description="Threads of one sizing job [-]; unset: cores / SPINWEB_WORKERS, at least 1.",
+    )
+    queue_poll_interval: float = Field(
+        1.0,
+        gt=0,
+        le=60,
+        description="Longest wait of an idle worker between polls of a SQLite queue [s].",
+    )
+
     @model_validator(mode="after")
     def _defaults_in_data_dir(self) -> Settings:
         if not self.database_url:
@@ -88,6 +150,15 @@ class Settings(BaseSettings):
             self.queue_url = f"sqlite:///{self.data_dir / 'queue.db'}"
         if self.api_key is not None and not self.api_key.get_secret_value():
             self.api_key = None
+        return self
+
+    @model_validator(mode="after")
+    def _heartbeat_fits_timeout(self) -> Settings:
+        if self.heartbeat_timeout < 3 * self.heartbeat_interval:
+            raise ValueError(
+                "SPINWEB_HEARTBEAT_TIMEOUT must be at least 3 x SPINWEB_HEARTBEAT_INTERVAL "
+                f"({self.heartbeat_timeout:g} s < 3 x {self.heartbeat_interval:g} s)"
+            )
         return self
 
 

@@ -175,9 +175,16 @@ def test_failed_integration_is_exit_1(tmp_path, capsys, monkeypatch):
         get_settings.cache_clear()
 
 
-def test_serve_runs_uvicorn(monkeypatch):
+def test_serve_runs_uvicorn(monkeypatch, tmp_path):
     calls = {}
     import uvicorn
+
+    from spinweb.settings import get_settings
+
+    # no local workers and a private data folder: this test is about the uvicorn call
+    monkeypatch.setenv("SPINWEB_WORKERS", "0")
+    monkeypatch.setenv("SPINWEB_DATA_DIR", str(tmp_path))
+    get_settings.cache_clear()
 
     monkeypatch.setattr(uvicorn, "run", lambda app, **kw: calls.update(app=app, **kw))
     assert cli.main(["serve", "--host", "0.0.0.0", "--port", "9001"]) == 0
@@ -186,6 +193,7 @@ def test_serve_runs_uvicorn(monkeypatch):
     calls.clear()
     assert cli.main(["serve"]) == 0
     assert calls["host"] == "127.0.0.1" and calls["port"] == 8000
+    get_settings.cache_clear()
 
 
 def _run_module(*args, **kwargs):

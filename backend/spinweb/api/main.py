@@ -9,7 +9,7 @@ from spinweb.settings import Settings, get_settings
 
 from . import docs, errors
 from .deps import ApiKeyDep
-from .routers import analytical, budgets, flywheel, health, sizing
+from .routers import analytical, budgets, flywheel, health, jobs, sizing
 
 API_PREFIX = "/api/v1"
 
@@ -42,4 +42,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(budgets.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(flywheel.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(sizing.router, prefix=API_PREFIX, dependencies=protected)
+    app.include_router(jobs.router, prefix=API_PREFIX, dependencies=protected)
     return app

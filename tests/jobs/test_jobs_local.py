@@ -1,0 +1,301 @@
+"""The job API, the runner, the reaper and the sweep in one process, on SQLite files.
+
+Real components throughout (FastAPI app, SQLAlchemy on a SQLite file, a SqliteHuey queue,
+the FE and sizing cores); the runner is driven directly instead of through a consumer.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+from jobs_helpers import fe_params, sizing_params, wait_for
+
+from spinweb.jobs.queue import pending_ids
+
+
+def locs(r) -> list[list]:
+    return [e["loc"] for e in r.json()["detail"]]
+
+
+# -- submission: validation and limits ------------------------------------------------------
+
+
+def test_submit_answers_202_with_location_and_queued(local):
+    r = local.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params()})
+    assert r.status_code == 202
+    body = r.json()
+    assert set(body) == {"id", "status"} and body["status"] == "queued"
+    assert r.headers["location"] == f"/api/v1/jobs/{body['id']}"
+    job = local.job(body["id"])
+    assert job["kind"] == "fe" and job["status"] == "queued" and job["progress"] == 0
+    assert job["estimate"]["nodes"] == 81 and job["estimate"]["node_steps"] > 0
+    assert job["created_at"].endswith("Z") and job["started_at"] is None
+    assert body["id"] in pending_ids(local.huey)  # the message is in the queue
+
+
+@pytest.mark.parametrize(
+    ("body", "loc", "words"),
+    [
+        ({"kind": "fe", "params": fe_params(mesh_width=3.0)}, ["params", "mesh_width"], "even"),
+        (
+            {"kind": "fe", "params": {**fe_params(), "cable": {"density": -1}}},
+            ["params", "cable", "density"],
+            "",
+        ),
+        (
+            {"kind": "fe", "params": {**fe_params(), "simulation": {"t_end": 0}}},
+            ["params", "simulation", "t_end"],
+            "",
+        ),
+        ({"kind": "fe", "params": {"control": {"law": "none"}}}, ["params", "system"], "required"),
+        (
+            {"kind": "sizing", "params": {**sizing_params(), "hub_radius": [2.0, 60.0]}},
+            ["params", "hub_radius", 1],
+            "arm length",
+        ),
+        (
+            {"kind": "sizing", "params": {**sizing_params(), "omega_max": []}},
+            ["params", "omega_max"],
+            "",
+        ),
+        (
+            {"kind": "sizing", "params": {**sizing_params(), "tolerance": 2}},
+            ["params", "tolerance"],
+            "",
+        ),
+        ({"kind": "dft", "params": {}}, ["kind"], ""),
+        ({"kind": "fe"}, ["params"], ""),
+        ({"kind": "fe", "params": fe_params(), "priority": 1}, ["priority"], ""),
+    ],
+)
+def test_bad_params_answer_422_naming_the_field(local, body, loc, words):
+    r = local.client.post("/api/v1/jobs", json=body)
+    assert r.status_code == 422, r.text
+    assert ["body", *loc] in locs(r), r.json()
+    assert words in " ".join(e["msg"] for e in r.json()["detail"])
+    assert local.store.count() == 0  # nothing was queued
+
+
+def test_fe_problem_size_limit_shows_the_estimate(local):
+    loc = local.make(max_fe_node_steps=1e6)
+    r = loc.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params(t_end=20)})
+    assert r.status_code == 422
+    (err,) = r.json()["detail"]
+    assert err["loc"] == ["body", "params"] and err["type"] == "too_large"
+    assert "SPINWEB_MAX_FE_NODE_STEPS" in err["msg"] and "81 nodes" in err["msg"]
+    est = err["ctx"]["estimate"]
+    assert est["nodes"] == 81 and est["node_steps"] == 81 * est["steps"] > 1e6
+    assert f"{est['node_steps']:.3g}" in err["msg"]
+
+
+def test_queue_limit_refuses_with_422_naming_the_setting(local):
+    loc = local.make(max_queued_jobs=2)
+    for _ in range(2):
+        loc.submit("fe", fe_params())
+    r = loc.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params()})
+    assert r.status_code == 422
+    assert "SPINWEB_MAX_QUEUED_JOBS = 2" in r.json()["detail"][0]["msg"]
+    assert loc.store.count() == 2
+
+
+def test_list_filters_and_pages(local):
+    ids = [local.submit("fe", fe_params()) for _ in range(3)]
+    sz = local.submit("sizing", sizing_params(1, 1))
+    local.client.post(f"/api/v1/jobs/{ids[0]}/cancel")
+    r = local.client.get("/api/v1/jobs", params={"limit": 2})
+    assert r.status_code == 200
+    page = r.json()
+    assert page["count"] == 4 and len(page["data"]) == 2
+    assert [j["id"] for j in page["data"]] == [sz, ids[2]]  # newest first
+    page2 = local.client.get("/api/v1/jobs", params={"limit": 2, "offset": 2}).json()
+    assert [j["id"] for j in page2["data"]] == [ids[1], ids[0]]
+    fe_only = local.client.get("/api/v1/jobs", params={"kind": "fe"}).json()
+    assert fe_only["count"] == 3
+    queued_fe = local.client.get("/api/v1/jobs", params={"kind": "fe", "status": "queued"})
+    assert queued_fe.json()["count"] == 2
+    two = local.client.get("/api/v1/jobs?status=queued&status=cancelled").json()
+    assert two["count"] == 4
+    assert local.client.get("/api/v1/jobs", params={"status": "lost"}).status_code == 422
+    assert local.client.get("/api/v1/jobs", params={"limit": 0}).status_code == 422
+
+
+def test_unknown_job_is_404_and_unfinished_result_409(local):
+    for path in ("", "/result", "/events"):
+        assert local.client.get(f"/api/v1/jobs/nope{path}").status_code == 404
+    assert local.client.post("/api/v1/jobs/nope/cancel").status_code == 404
+    jid = local.submit("fe", fe_params())
+    r = local.client.get(f"/api/v1/jobs/{jid}/result")
+    assert r.status_code == 409 and "queued" in r.json()["detail"]
+
+
+# -- running: the runner, in process ---------------------------------------------------------
+
+
+def test_runner_runs_fe_and_sizing_to_results(local):
+    fe_id = local.submit("fe", fe_params(t_end=10, samples=21))
+    sz_id = local.submit("sizing", sizing_params(2, 2))
+    assert local.runner.run(fe_id) == "succeeded"
+    assert local.runner.run(sz_id) == "succeeded"
+    fe_job = local.job(fe_id)
+    assert fe_job["progress"] == 1.0 and fe_job["attempts"] == 1 and fe_job["result_available"]
+    assert fe_job["finished_at"] >= fe_job["started_at"] >= fe_job["created_at"]
+    res = local.client.get(f"/api/v1/jobs/{fe_id}/result").json()
+    assert res["status"] == "succeeded" and len(res["t"]) == 21 and "summary" in res
+    csv = local.client.get(f"/api/v1/jobs/{fe_id}/result", params={"format": "csv"})
+    assert csv.headers["content-type"].startswith("text/csv")
+    lines = csv.text.strip().splitlines()
+    assert lines[0].startswith("t,arm_length,") and len(lines) == 22
+    cells = local.client.get(f"/api/v1/jobs/{sz_id}/result").json()["cells"]
+    assert len(cells) == 4 and all(c["found"] for c in cells)
+    rows = local.client.get(f"/api/v1/jobs/{sz_id}/result?format=csv").text.splitlines()
+    assert rows[0].startswith("omega_max,hub_radius,found,torque_max") and len(rows) == 5
+    # a duplicate message for a finished job runs nothing
+    assert local.runner.run(fe_id) is None
+    assert local.job(fe_id)["attempts"] == 1
+
+
+def test_cancelled_queued_job_never_starts(local):
+    jid = local.submit("fe", fe_params())
+    r = local.client.post(f"/api/v1/jobs/{jid}/cancel")
+    assert r.status_code == 202 and r.json() == {"id": jid, "status": "cancelled"}
+    assert local.client.post(f"/api/v1/jobs/{jid}/cancel").status_code == 202  # idempotent
+    assert local.runner.run(jid) is None  # its message arrives: dropped
+    job = local.job(jid)
+    assert job["status"] == "cancelled" and job["attempts"] == 0 and job["started_at"] is None
+    r = local.client.get(f"/api/v1/jobs/{jid}/result")
+    assert r.status_code == 409 and "without a result" in r.json()["detail"]
+
+
+def _run_in_thread(local, job_id):
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault("status", local.runner.run(job_id)))
+    t.start()
+    wait_for(lambda: local.job(job_id)["status"] == "running", 30, what="running")
+    return t, out
+
+
+def test_running_job_cancels_within_seconds(local):
+    jid = local.submit("fe", fe_params(t_end=3000, samples=301))  # ~30 s if not cancelled
+    t, out = _run_in_thread(local, jid)
+    wait_for(lambda: local.job(jid)["progress"] > 0, 20, what="progress")
+    t0 = time.monotonic()
+    assert local.client.post(f"/api/v1/jobs/{jid}/cancel").json()["status"] == "running"
+    t.join(10)
+    assert not t.is_alive() and out["status"] == "cancelled"
+    assert time.monotonic() - t0 < 3.0
+    job = local.job(jid)
+    assert job["status"] == "cancelled" and job["cancel_requested"]
+    assert "cancelled while running" in job["message"]
+    part = local.client.get(f"/api/v1/jobs/{jid}/result").json()  # the series so far
+    assert part["status"] == "cancelled" and 1 < len(part["t"]) < 301
+    assert local.client.post(f"/api/v1/jobs/{jid}/cancel").status_code == 202
+
+
+def test_wall_time_limit_fails_the_job_naming_the_limit(local):
+    loc = local.make(job_time_limit=1.0)
+    jid = loc.submit("fe", fe_params(t_end=3000, samples=301))
+    t0 = time.monotonic()
+    assert loc.runner.run(jid) == "failed"
+    assert time.monotonic() - t0 < 5.0
+    job = loc.job(jid)
+    assert "wall-time limit of 1 s" in job["error"] and "SPINWEB_JOB_TIME_LIMIT" in job["error"]
+
+
+def test_result_that_cannot_be_stored_fails_with_the_reason(local):
+    loc = local.make(max_result_bytes=1000)
+    jid = loc.submit("fe", fe_params(t_end=5, samples=11))
+    assert loc.runner.run(jid) == "failed"
+    job = loc.job(jid)
+    assert "the result could not be stored" in job["error"]
+    assert "SPINWEB_MAX_RESULT_BYTES = 1000" in job["error"]
+    assert not job["result_available"]
+    assert loc.client.get(f"/api/v1/jobs/{jid}/result").status_code == 409
+
+
+def test_worker_shutdown_gives_the_running_job_back(local):
+    jid = local.submit("fe", fe_params(t_end=3000, samples=301))
+    local.huey.storage.flush_queue()  # its message was taken
+    t, out = _run_in_thread(local, jid)
+    local.runner.shutdown(wait=10)
+    t.join(10)
+    assert out["status"] is None
+    job = local.job(jid)
+    assert job["status"] == "queued" and job["attempts"] == 0
+    assert "shut down" in job["message"] and "released" in job["history"][-1]["ended"]
+    assert jid in pending_ids(local.huey)  # and its message is back for another worker
+
+
+# -- nothing lost: reaper and sweep ---------------------------------------------------------
+
+
+def test_reaper_retries_then_fails_a_job_without_heartbeat(local):
+    from spinweb.jobs.tasks import reap
+
+    jid = local.submit("fe", fe_params())
+    local.huey.storage.flush_queue()
+    token, _ = local.store.claim(jid, "ghost-1:1")  # a worker that then dies: no heartbeat
+    assert reap(local.store, local.huey, 1.0) == []  # not silent long enough yet
+    time.sleep(1.2)
+    (r,) = reap(local.store, local.huey, 1.0)
+    assert r.action == "retried" and "ghost-1:1 was lost" in r.reason
+    job = local.job(jid)
+    assert job["status"] == "queued" and "attempt 1 of 2" in job["message"]
+    assert jid in pending_ids(local.huey)  # enqueued again
+    # the lost attempt cannot come back: its token is void
+    assert local.store.heartbeat(jid, token, 0.5, "late") == (False, False)
+    assert not local.store.finish(jid, token, "succeeded", result_json="{}")
+    # the second (last) attempt dies too: failed, with the reason
+    local.huey.storage.flush_queue()
+    local.store.claim(jid, "ghost-2:2")
+    time.sleep(1.2)
+    (r,) = reap(local.store, local.huey, 1.0)
+    assert r.action == "failed"
+    job = local.job(jid)
+    assert job["status"] == "failed" and job["attempts"] == 2
+    assert "worker ghost-2:2 was lost: no heartbeat" in job["error"]
+    assert "SPINWEB_JOB_MAX_ATTEMPTS = 2" in job["error"]
+    assert [h["worker"] for h in job["history"]] == ["ghost-1:1", "ghost-2:2"]
+    assert reap(local.store, local.huey, 1.0) == []  # ends once
+
+
+def test_sweep_enqueues_a_queued_job_whose_message_is_gone(local):
+    from spinweb.jobs.tasks import sweep
+
+    jid = local.submit("fe", fe_params())
+    assert sweep(local.store, local.huey, 0.0) == []  # its message is there
+    local.huey.storage.flush_queue()  # e.g. a broker restarted without persistence
+    assert sweep(local.store, local.huey, 60.0) == []  # not yet: too recent
+    assert sweep(local.store, local.huey, 0.0) == [jid]
+    assert jid in pending_ids(local.huey)
+    assert local.runner.run(jid) == "succeeded"
+
+
+# -- the API's edges ----------------------------------------------------------------------
+
+
+def test_api_key_protects_the_job_routes(local):
+    loc = local.make(api_key="s3cret")
+    assert loc.client.get("/api/v1/jobs").status_code == 401
+    body = {"kind": "fe", "params": fe_params()}
+    assert loc.client.post("/api/v1/jobs", json=body).status_code == 401
+    r = loc.client.post("/api/v1/jobs", json=body, headers={"X-API-Key": "s3cret"})
+    assert r.status_code == 202
+
+
+def test_database_down_is_503_not_500(local):
+    loc = local.make(database_url="postgresql://nobody@127.0.0.1:1/none")
+    r = loc.client.get("/api/v1/jobs")
+    assert r.status_code == 503 and "job database" in r.json()["detail"]
+    r = loc.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params()})
+    assert r.status_code == 503
+
+
+def test_openapi_documents_the_job_routes(local):
+    spec = local.client.get("/openapi.json").json()
+    paths = spec["paths"]
+    for path in ("/api/v1/jobs", "/api/v1/jobs/{job_id}", "/api/v1/jobs/{job_id}/result",
+                 "/api/v1/jobs/{job_id}/cancel", "/api/v1/jobs/{job_id}/events"):  # fmt: skip
+        assert path in paths, path
+    assert "202" in paths["/api/v1/jobs"]["post"]["responses"]
