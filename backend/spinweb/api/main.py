@@ -7,7 +7,7 @@ from fastapi import FastAPI
 from spinweb import __version__
 from spinweb.settings import Settings, get_settings
 
-from . import docs, errors
+from . import docs, errors, frontend
 from .deps import ApiKeyDep
 from .routers import analytical, budgets, flywheel, health, jobs, sizing
 
@@ -43,4 +43,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(flywheel.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(sizing.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(jobs.router, prefix=API_PREFIX, dependencies=protected)
+    frontend.mount(app)  # the page at / (frontend/), Plotly at /vendor
     return app
