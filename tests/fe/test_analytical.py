@@ -6,13 +6,10 @@ import numpy as np
 import pytest
 from fe_cases import DROOP, PI_10, paper_system
 
+from spinweb.core import analytical
+from spinweb.core.control import Control
 from spinweb.core.fe import run
-
-analytical = pytest.importorskip(
-    "spinweb.core.analytical", reason="spinweb.core.analytical (issue 2) is not importable yet"
-)
-from spinweb.core.control import Control  # noqa: E402
-from spinweb.core.system import System  # noqa: E402
+from spinweb.core.system import System
 
 
 def _analytical(sysd, ctrl, t_end, samples, L0, model):
@@ -74,3 +71,20 @@ def test_paper_system_arms_closer_to_lagrange(law):
         err[model] = float(np.abs(s["omega_hub"] - A["omega_hub"]).max())
     assert err["lagrange"] < err["paper"]
     assert err["lagrange"] < 0.1 * PI_10
+
+
+def test_alpha_is_continuous_per_arm():
+    """alpha is each arm's angle kept on a continuous branch, then averaged: an arm swinging
+    past +-pi must not make the mean jump by 2 pi / n (it did when the mean of wrapped angles
+    was unwrapped afterwards)."""
+    import json
+    from pathlib import Path
+
+    d = json.loads(
+        (Path(__file__).resolve().parents[2] / "examples" / "fe_one_step_droop.json").read_text()
+    )
+    d.update(mesh_width=5.0, snapshots=0, simulation={"t_end": 300.0, "samples": 1001})
+    s = run(d).series
+    assert np.max(np.abs(np.diff(s["alpha"]))) < 1.0
+    assert s["alpha"][0] < -7.0  # starts coiled: about -(H/r_h + pi/2)
+    assert abs(s["alpha"][-1]) < 1.0  # ends near radial

@@ -35,7 +35,7 @@ CHROMIUM_ARGS = [
 WIDE = {"width": 1280, "height": 800}
 NARROW = {"width": 400, "height": 800}
 
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+from playwright import sync_api  # noqa: E402  (the test extras install it)
 
 
 def _free_port() -> int:
@@ -110,7 +110,7 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 @pytest.fixture(scope="session")
 def browser() -> Iterator[object]:
     if not os.access(CHROMIUM, os.X_OK):
-        pytest.skip(f"{CHROMIUM} is missing: run scripts/system-deps-browser.sh (make test does)")
+        pytest.fail(f"{CHROMIUM} is missing: run scripts/system-deps-browser.sh (make test does)")
     with sync_api.sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         yield b

@@ -153,7 +153,7 @@ def test_sizing_default_runs(page):
 def test_fe_job_runs_to_done(page):
     status, _ = http("POST", page.base + "/api/v1/jobs", {})
     if status in (404, 405):
-        pytest.skip(f"POST /api/v1/jobs answers {status}: the jobs API is not there yet")
+        pytest.fail(f"POST /api/v1/jobs answers {status}")
     # a tiny mesh through the URL: 5 m mesh (441 nodes), 120 s, a few seconds of work
     q = "tab=fe&f.mesh_width=5&f.simulation.t_end=120&f.simulation.samples=241&f.snapshots=12"
     page.goto(f"{page.base}/?{q}")
@@ -201,7 +201,7 @@ def test_fe_job_runs_to_done(page):
 def test_fe_cancel(page):
     status, _ = http("POST", page.base + "/api/v1/jobs", {})
     if status in (404, 405):
-        pytest.skip(f"POST /api/v1/jobs answers {status}: the jobs API is not there yet")
+        pytest.fail(f"POST /api/v1/jobs answers {status}")
     page.goto(f"{page.base}/?tab=fe&f.mesh_width=5&f.simulation.t_end=3000&f.snapshots=0")
     page.click("#f-submit")
     state = "document.querySelector('#f-progress').dataset.status"

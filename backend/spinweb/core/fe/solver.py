@@ -124,9 +124,17 @@ def _wrap(a: float) -> float:
 
 
 def measure_arms(
-    model: Model, x: np.ndarray, flag: np.ndarray, theta: float
+    model: Model,
+    x: np.ndarray,
+    flag: np.ndarray,
+    theta: float,
+    alpha_prev: np.ndarray | None = None,
 ) -> tuple[float, float]:
     """Mean ``arm_length`` [m] and ``alpha`` [rad] over the model's chains (docs/fe.md).
+
+    With ``alpha_prev`` (each arm's alpha at the previous sample, updated in place) every arm's
+    alpha is taken on the branch nearest its previous value before the mean is formed, so an
+    arm swinging past +-pi does not make the mean jump.
 
     ``arm_length`` = arm material minus the material still on the hub: the chain attached
     contiguously from the root, plus the part of the next element up to where the line from
@@ -185,7 +193,13 @@ def measure_arms(
         ang = math.atan2(x[c, 1] - P[1], x[c, 0] - P[0])
         alphas.append(rel + _wrap(ang - (base + rel)))
         Ls.append(model.arm_material - coiled)
-    return float(np.mean(Ls)), float(np.mean(alphas))
+    each = np.asarray(alphas)
+    if alpha_prev is not None:
+        known = np.isfinite(alpha_prev)
+        turns = np.round((alpha_prev[known] - each[known]) / (2.0 * math.pi))
+        each[known] += 2.0 * math.pi * turns
+        alpha_prev[:] = each
+    return float(np.mean(Ls)), float(np.mean(each))
 
 
 def _corner_stats(model: Model, x: np.ndarray, ve: np.ndarray) -> tuple[float, float]:
@@ -255,6 +269,7 @@ def run(
         "attached_nodes",
     ]
     S = {k: np.full(n, np.nan) for k in names}
+    alpha_arms = np.full(len(full.chains), np.nan)  # each arm's alpha, kept continuous in time
     t_grid = np.linspace(0.0, p.t_end, n)
     snap_idx = (
         np.unique(np.round(np.linspace(0, n - 1, p.snapshots)).astype(int))
@@ -299,7 +314,7 @@ def run(
         x, ve, flag = full_state()
         if not (np.isfinite(d).all() and np.isfinite(x).all()):
             return f"instability at t = {t_grid[k]:.6g} s: non-finite node positions or velocities"
-        L, alpha = measure_arms(full, x, flag, float(hub[K.H_THETA]))
+        L, alpha = measure_arms(full, x, flag, float(hub[K.H_THETA]), alpha_arms)
         wc, rc = _corner_stats(full, x, ve)
         om = float(d[K.D_OMEGA])
         if control.law == "spin_up":
@@ -417,8 +432,6 @@ def run(
     wall = time.perf_counter() - wall0
     keep = last + 1
     series = {name: arr[:keep].copy() for name, arr in S.items()}
-    # alpha is unwrapped along the coil; once an arm is off the hub keep it continuous in time
-    series["alpha"] = np.unwrap(series["alpha"])
     summary = _summary(pl, series, hub, wall, kernel_time, step)
     warnings.extend(_warnings(pl, series, summary, status))
     if status != "succeeded":
