@@ -1,6 +1,7 @@
 # spinweb — set up, run and test.
 #   make run    set up .venv and serve the API + page on 127.0.0.1:8000
 #   make test   set up .venv (and system packages the tests need) and run every check and test
+#   make audit  pip-audit of the installed packages (policy: docs/reliability.md)
 
 PYTHON ?= python3
 VENV := .venv
@@ -10,7 +11,7 @@ PORT ?= 8000
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 PYTEST_ARGS ?=
 
-.PHONY: install run test lint format check bench clean system-deps
+.PHONY: install run test lint format check bench clean system-deps audit
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +42,10 @@ system-deps:
 
 test: install lint system-deps
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# known vulnerabilities fail; an unreachable vulnerability service is reported, not failed
+audit: install
+	$(BIN)/python scripts/audit.py $(BIN)/pip-audit
 
 bench: install
 	$(BIN)/python tests/benchmarks/bench_analytical.py

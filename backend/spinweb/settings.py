@@ -8,7 +8,11 @@ variable                   meaning (default)
 ``SPINWEB_QUEUE_URL``      job queue (``sqlite:///<data_dir>/queue.db``)
 ``SPINWEB_WORKERS``        local workers that ``spinweb serve`` starts (number of CPU cores)
 ``SPINWEB_API_KEY``        unset: the API is open; set: every ``/api/v1`` route but ``/health``
+                           (every state-changing request and every read of jobs and results)
                            needs ``X-API-Key: <key>`` or ``Authorization: Bearer <key>``
+``SPINWEB_CORS_ORIGINS``   origins allowed cross-origin (JSON list or comma-separated; unset:
+                           none, no CORS headers at all)
+``SPINWEB_MAX_BODY_BYTES`` largest request body (2097152); larger: 413, also when chunked
 ``SPINWEB_HOST``           address ``spinweb serve`` binds to (``127.0.0.1``)
 ``SPINWEB_PORT``           port of ``spinweb serve`` (``8000``)
 ``SPINWEB_MAX_SAMPLES``    most output samples of one simulation (100001, also the hard limit)
@@ -33,12 +37,14 @@ endpoints and the CLI apply these settings on top.
 
 from __future__ import annotations
 
+import json
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Annotated, Any
 
-from pydantic import Field, SecretStr, model_validator
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, SecretStr, field_validator, model_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from .schemas.common import MAX_SAMPLES, MAX_T_END
 
@@ -62,6 +68,18 @@ class Settings(BaseSettings):
     )
     api_key: SecretStr | None = Field(
         None, description="API key; unset (or empty) leaves the API open."
+    )
+    cors_origins: Annotated[list[str], NoDecode] = Field(
+        default_factory=list,
+        description=(
+            "Origins allowed to call the API from a browser page elsewhere (CORS), as a JSON "
+            "list or comma-separated; empty (the default): CORS stays closed, no CORS headers."
+        ),
+    )
+    max_body_bytes: int = Field(
+        2 * 1024 * 1024,
+        ge=1024,
+        description="Largest request body [bytes]; larger ones are refused with 413.",
     )
     host: str = Field("127.0.0.1", description="Bind address of `spinweb serve`.")
     port: int = Field(8000, ge=1, le=65535, description="Port of `spinweb serve`.")
@@ -141,6 +159,16 @@ class Settings(BaseSettings):
         le=60,
         description="Longest wait of an idle worker between polls of a SQLite queue [s].",
     )
+
+    @field_validator("cors_origins", mode="before")
+    @classmethod
+    def _split_origins(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            text = value.strip()
+            if text.startswith("["):
+                return json.loads(text)
+            return [o.strip() for o in text.split(",") if o.strip()]
+        return value
 
     @model_validator(mode="after")
     def _defaults_in_data_dir(self) -> Settings:

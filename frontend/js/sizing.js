@@ -5,6 +5,9 @@ import { button, buttons, dataTable, scaffold, statusLine, warningsList } from '
 import { COLORS, CONFIG, baseLayout, loglog, react } from './plots.js';
 import { download, el, figure, fmt, recordsCSV, setChildren } from './util.js';
 
+/** metres to millimetres; null (no disc could be sized) stays null. */
+const mm = (m) => (m == null ? null : m * 1000);
+
 /* global Plotly */
 
 export const CHARTS = [
@@ -234,7 +237,7 @@ export function create(section, { saveURL, params }) {
             ['ω<sub>max</sub> = ω<sub>0</sub>', rec.omega_max, 'rad/s'], ['r<sub>h</sub>', rec.hub_radius, 'm'],
             ['M<sub>max</sub>', rec.torque_max, 'N m'], ['t<sub>1</sub>', rec.t_deployed, 's'],
             ['P<sub>motor,max</sub>', rec.power_motor_peak, 'W'], ['E<sub>h</sub>', rec.energy_hub, 'J'],
-            ['flywheel t<sub>min</sub>', rec.flywheel_thickness_min * 1000, 'mm'], ['flywheel mass', rec.flywheel_mass, 'kg'],
+            ['flywheel t<sub>min</sub>', mm(rec.flywheel_thickness_min), 'mm'], ['flywheel mass', rec.flywheel_mass, 'kg'],
           ].map(([k, v, u]) => { const dt = el('dt'); dt.innerHTML = k; return el('div', {}, dt, el('dd', { text: `${fmt(v)} ${u}` })); })))
       : el('div', { class: 'verdict infeasible', id: 's-recommended' },
         el('strong', { text: 'No design meets every limit.' }),
@@ -247,7 +250,7 @@ export function create(section, { saveURL, params }) {
           ...CELL_COLUMNS.slice(0, 4),
           { key: 'power_motor_peak', label: 'P<sub>motor,max</sub>', unit: 'W' },
           { key: 'energy_hub', label: 'E<sub>h</sub>', unit: 'J' },
-          { key: 'flywheel_thickness_min', label: 'flywheel t<sub>min</sub>', unit: 'mm', value: (c) => c.flywheel_thickness_min * 1000 },
+          { key: 'flywheel_thickness_min', label: 'flywheel t<sub>min</sub>', unit: 'mm', value: (c) => mm(c.flywheel_thickness_min) },
           { key: 'feasible', label: 'feasible', value: (c) => (c.feasible ? 'yes' : 'no') },
           { key: 'binding_limit', label: 'binding limit', value: (c) => (c.binding_limit ? LIMIT_TEXT[c.binding_limit] || c.binding_limit : '—') },
           { key: 'violations', label: 'violations (value vs limit)', value: (c) => violationText(c) || '—' },

@@ -49,7 +49,7 @@ def _spinweb() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "spinweb.cli"]
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """Base URL of a fresh ``spinweb serve`` (API, page and one worker)."""
     data = tmp_path_factory.mktemp("spinweb-data")
@@ -107,8 +107,10 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     log.close()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def browser() -> Iterator[object]:
+    # package scope, not session: Playwright's sync API keeps an asyncio loop running in this
+    # thread while it is open, and later tests that call asyncio.run() would fail
     if not os.access(CHROMIUM, os.X_OK):
         pytest.fail(f"{CHROMIUM} is missing: run scripts/system-deps-browser.sh (make test does)")
     with sync_api.sync_playwright() as pw:

@@ -7,7 +7,7 @@ from fastapi import FastAPI
 from spinweb import __version__
 from spinweb.settings import Settings, get_settings
 
-from . import docs, errors, frontend
+from . import docs, errors, frontend, security
 from .deps import ApiKeyDep
 from .routers import analytical, budgets, flywheel, health, jobs, sizing
 
@@ -35,6 +35,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
+    security.install(app, settings)  # body limit, security headers, CORS if configured
     docs.mount(app)
     app.include_router(health.router, prefix=API_PREFIX)
     protected = [ApiKeyDep]

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from huey import Huey
+from sqlalchemy.exc import DBAPIError, OperationalError
 
 from spinweb.settings import Settings, get_settings
 
@@ -226,7 +227,10 @@ class Runner:
             return _Outcome(SUCCEEDED, result.message, None, text, table)
         if result.status == "cancelled":
             return _Outcome(CANCELLED, result.message, None, text, table)
-        return _Outcome(FAILED, "failed", result.message, text, table)
+        # unstable or diverging (non-finite values, energy blow-up): failed with the core's
+        # reason, the series computed so far kept as the result (its status says "failed")
+        what = "numerical instability" if "instability" in result.message else "run failed"
+        return _Outcome(FAILED, f"failed: {what}", result.message, text, table)
 
     def _run_sizing(self, run: _Run) -> _Outcome:
         from spinweb.schemas import service
@@ -286,22 +290,40 @@ class Runner:
             )
             out = _Outcome(FAILED, "failed: result not stored", _join(out.error, reason))
         progress = 1.0 if out.status == SUCCEEDED else min(max(run.progress, 0.0), 1.0)
-        try:
-            ok = self.store.finish(
-                job_id,
-                token,
-                out.status,
-                message=out.message,
-                error=out.error,
-                result_json=out.result_json,
-                result_csv=out.result_csv,
-                progress=progress,
-            )
-        except SQLAlchemyError as exc:
-            log.exception("storing the result of job %s failed", job_id)
-            reason = f"the result could not be stored: {type(exc).__name__}: {_short(exc)}"
-            ok = self._finish_failed(job_id, token, _join(out.error, reason), progress)
-            out.status = FAILED
+        # a database that is away for a while (restart, failover, connection cut) is waited
+        # for, so that a finished run is not thrown away; meanwhile the job has no heartbeat,
+        # and if the reaper gives it to another worker first, the fenced finish is dropped
+        wait_until = time.monotonic() + max(10.0, 2.0 * s.heartbeat_timeout)
+        delay = 0.5
+        while True:
+            try:
+                ok = self.store.finish(
+                    job_id,
+                    token,
+                    out.status,
+                    message=out.message,
+                    error=out.error,
+                    result_json=out.result_json,
+                    result_csv=out.result_csv,
+                    progress=progress,
+                )
+            except SQLAlchemyError as exc:
+                if _transient(exc) and time.monotonic() + delay < wait_until:
+                    log.warning(
+                        "storing the result of job %s: the database is not available (%s); "
+                        "trying again in %.1f s",
+                        job_id,
+                        _short(exc),
+                        delay,
+                    )
+                    time.sleep(delay)
+                    delay = min(2.0 * delay, 5.0)
+                    continue
+                log.exception("storing the result of job %s failed", job_id)
+                reason = f"the result could not be stored: {type(exc).__name__}: {_short(exc)}"
+                ok = self._finish_failed(job_id, token, _join(out.error, reason), progress)
+                out.status = FAILED
+            break
         if not ok:
             log.warning("job %s: this attempt no longer owns it; its end is dropped", job_id)
             return None
@@ -326,8 +348,22 @@ class Runner:
 
 
 def _short(exc: BaseException, n: int = 300) -> str:
-    text = str(exc).splitlines()[0] if str(exc) else ""
-    return text[:n]
+    # the driver's own message ("database or disk is full"), not SQLAlchemy's wrapper line
+    # (e.g. "(raised as a result of Query-invoked autoflush; ...)")
+    orig = getattr(exc, "orig", None)
+    text = str(orig if orig is not None and str(orig) else exc)
+    return (text.splitlines()[0] if text else "")[:n]
+
+
+def _transient(exc: BaseException) -> bool:
+    """A database error that waiting may cure: a lost or refused connection, a lock; not a
+    full disk or a value the database refuses."""
+    if isinstance(exc, DBAPIError) and exc.connection_invalidated:
+        return True
+    if not isinstance(exc, OperationalError):
+        return False
+    text = _short(exc).lower()
+    return not any(w in text for w in ("full", "no space", "too big", "quota", "too large"))
 
 
 def _join(a: str | None, b: str) -> str:

@@ -161,8 +161,12 @@ class SizingCell(ResultModel):
     bracket_high_outcome: str = Field(description="Outcome at torque_max ('success') [-].")
     monotone: bool = Field(description="Every monotonicity probe agreed [-].")
     runs: int = Field(description="Simulations run for this cell [-].")
-    flywheel_inertia: float = Field(description="J_f used [kg m^2].")
-    omega_flywheel_initial: float = Field(description="omega_f0 (zero total momentum) [rad/s].")
+    flywheel_inertia: float | None = Field(
+        description="J_f used [kg m^2]; null when not finite (no disc can be sized)."
+    )
+    omega_flywheel_initial: float | None = Field(
+        description="omega_f0 (zero total momentum) [rad/s]; null when not finite."
+    )
     omega_flywheel_peak: float | None = Field(description="Largest |omega_f| [rad/s].")
     message: str = Field(description="Why a cell is not found or not monotone [-].")
 
@@ -230,9 +234,13 @@ class Candidate(SizingCell):
     feasible: bool = Field(description="Meets every limit [-].")
     violations: list[Violation] = Field(description="Limits broken [-].")
     binding_limit: str | None = Field(description="The limit exceeded by most [-].")
-    flywheel_thickness_min: float = Field(description="Least disc thickness (Eqs. 8-9) [m].")
-    flywheel_mass: float = Field(description="Mass of that disc [kg].")
-    flywheel_omega_allowable: float = Field(description="Allowable disc rate (Eq. 9) [rad/s].")
+    flywheel_thickness_min: float | None = Field(
+        description="Least disc thickness (Eqs. 8-9) [m]; null when not finite (none holds)."
+    )
+    flywheel_mass: float | None = Field(description="Mass of that disc [kg]; null when not finite.")
+    flywheel_omega_allowable: float | None = Field(
+        description="Allowable disc rate (Eq. 9) [rad/s]; null when not finite."
+    )
 
 
 class MissionResult(ResultModel):

@@ -39,6 +39,7 @@ from ..deps import SettingsDep
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 
+MAX_OFFSET = 2**31 - 1  # a larger offset overflowed the database's integer (a 500)
 EVENTS_POLL = 0.5  # seconds between reads of the record by the event stream
 _lock = threading.Lock()
 
@@ -183,7 +184,7 @@ def list_jobs(
         list[JobKind] | None, Query(description="Only these kinds (repeat for several).")
     ] = None,
     limit: Annotated[int, Query(ge=1, le=500, description="Page size [-].")] = 50,
-    offset: Annotated[int, Query(ge=0, description="Jobs to skip [-].")] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_OFFSET, description="Jobs to skip [-].")] = 0,
 ) -> JobList:
     """`data` is one page, `count` the number of all jobs that match the filters."""
     with _database():
