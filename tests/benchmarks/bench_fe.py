@@ -66,17 +66,7 @@ def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float
         hub[K.H_J] = m.hub_inertia
         beta = 2.0 * pl.params.damping / m.omega_max()
         args = [
-            st.x,
-            st.v,
-            st.vprev,
-            st.mass,
-            st.inv_mass,
-            st.flag,
-            st.elem,
-            st.l0,
-            st.kel,
-            st.ez,
-            st.use_ez,
+            *st.kernel_arrays(),
             beta,
             st.force,
             hub,

@@ -156,17 +156,7 @@ def test_kernel_matches_numpy_reference():
         hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = p.omega_0
         hub[K.H_J] = m.hub_inertia
         args = (
-            st.x,
-            st.v,
-            st.vprev,
-            st.mass,
-            st.inv_mass,
-            st.flag,
-            st.elem,
-            st.l0,
-            st.kel,
-            st.ez,
-            st.use_ez,
+            *st.kernel_arrays(),
             0.0,
             st.force,
             hub,

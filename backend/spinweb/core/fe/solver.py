@@ -118,6 +118,23 @@ class _State:
         )
         self.tension = np.zeros(self.elem.shape[0])
 
+    def kernel_arrays(self) -> tuple[Any, ...]:
+        """The state arrays that ``advance_jit`` (and ``advance_numpy``) take first, in order:
+        x, v, vprev, mass, inv_mass, flag, elem, l0, kel, ez, use_ez."""
+        return (
+            self.x,
+            self.v,
+            self.vprev,
+            self.mass,
+            self.inv_mass,
+            self.flag,
+            self.elem,
+            self.l0,
+            self.kel,
+            self.ez,
+            self.use_ez,
+        )
+
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -375,18 +392,8 @@ def run(
                 if held and pl.release_step is not None and step < pl.release_step:
                     nsteps = min(nsteps, pl.release_step - step)
                 tk = time.perf_counter()
-                done = K.advance_jit(
-                    st.x,
-                    st.v,
-                    st.vprev,
-                    st.mass,
-                    st.inv_mass,
-                    st.flag,
-                    st.elem,
-                    st.l0,
-                    st.kel,
-                    st.ez,
-                    st.use_ez,
+                done = K.advance_jit(  # type: ignore[call-arg]  # numba Dispatcher
+                    *st.kernel_arrays(),
                     beta,
                     st.force,
                     hub,
