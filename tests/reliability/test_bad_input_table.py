@@ -86,7 +86,7 @@ ROWS: list[Row] = [
     Row("range", "`simulation.samples = 1`", SIM, 422, "Input should be greater than or equal to 2",
         ["body", "simulation", "samples"], json_body=changed(D, simulation__samples=1)),
     Row("range", "`control.omega_max = 2000` (rates at most 1000 rad/s)", SIM, 422, "must be at most 1000 rad/s",
-        ["body", "simulation", "omega_0"], json_body=changed(D, control__omega_max=2000)),
+        ["body", "control", "omega_max"], json_body=changed(D, control__omega_max=2000)),
     Row("range", "`SPINWEB_MAX_T_END = 50`, `simulation.t_end = 300`", SIM, 422, "Input should be less than or equal to 50",
         ["body", "simulation", "t_end"], json_body=D, settings={"max_t_end": 50.0}),
     # --- non-finite numbers ---

@@ -215,6 +215,8 @@ def resolve_inputs(
     rtol = positive("simulation.rtol", rtol)
     if not 1e-13 <= rtol <= 1e-3:
         raise InvalidInput("simulation.rtol", "must be between 1e-13 and 1e-3")
+    if control.omega_max is not None and control.omega_max > MAX_RATE:
+        raise InvalidInput("control.omega_max", f"must be at most {MAX_RATE:g} rad/s")
     if omega_0 is None:
         omega_0 = control.default_omega_0()
         if omega_0 is None:
@@ -226,8 +228,6 @@ def resolve_inputs(
         raise InvalidInput("simulation.omega_0", "must be 0 or greater (the hub spins at +z)")
     if omega_0 > MAX_RATE:
         raise InvalidInput("simulation.omega_0", f"must be at most {MAX_RATE:g} rad/s")
-    if control.omega_max is not None and control.omega_max > MAX_RATE:
-        raise InvalidInput("control.omega_max", f"must be at most {MAX_RATE:g} rad/s")
     if initial_length is None:
         L0 = DEFAULT_INITIAL_FRACTION * system.H
     else:
