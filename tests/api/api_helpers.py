@@ -2,34 +2,17 @@
 
 from __future__ import annotations
 
-import copy
 import json
 import warnings
 from typing import Any
+
+from request_edits import DELETE, with_changes  # noqa: F401  (DELETE is re-exported)
 
 with warnings.catch_warnings():  # starlette's TestClient warns about httpx; not our concern
     warnings.filterwarnings("ignore", message=".*starlette.testclient", category=UserWarning)
     from fastapi.testclient import TestClient
 
-DELETE = object()
-
-
-def body(example: dict[str, Any], **changes: Any) -> dict[str, Any]:
-    """A deep copy of ``example`` with ``changes`` at dotted paths (``system__hub_mass=0``).
-
-    Paths use ``__`` for the dot; the value :data:`DELETE` removes the key.
-    """
-    out = copy.deepcopy(example)
-    for path, value in changes.items():
-        *parents, last = path.split("__")
-        node = out
-        for p in parents:
-            node = node.setdefault(p, {})
-        if value is DELETE:
-            node.pop(last, None)
-        else:
-            node[last] = value
-    return out
+body = with_changes  # the name these tests use
 
 
 def make_client(app, raise_server_exceptions: bool = False) -> TestClient:

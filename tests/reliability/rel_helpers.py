@@ -12,6 +12,7 @@ with warnings.catch_warnings():  # starlette's TestClient warns about httpx; not
     warnings.filterwarnings("ignore", message=".*starlette.testclient", category=UserWarning)
     from fastapi.testclient import TestClient
 
+from request_edits import DELETE, with_changes  # noqa: F401  (DELETE is re-exported)
 from spinweb.api import create_app
 from spinweb.settings import Settings
 
@@ -93,21 +94,4 @@ def raw_request(
     return start["status"], hdrs, body
 
 
-DELETE = object()
-
-
-def changed(example: dict[str, Any], **changes: Any) -> dict[str, Any]:
-    """A deep copy of ``example`` with ``changes`` at ``__``-separated paths (DELETE removes)."""
-    import copy
-
-    out = copy.deepcopy(example)
-    for path, value in changes.items():
-        *parents, last = path.split("__")
-        node = out
-        for p in parents:
-            node = node.setdefault(p, {})
-        if value is DELETE:
-            node.pop(last, None)
-        else:
-            node[last] = value
-    return out
+changed = with_changes  # the name these tests use
