@@ -274,6 +274,19 @@ def _cmd_worker(args: argparse.Namespace) -> int:
     return run_worker(get_settings(), threads=args.threads)
 
 
+def _request_command(
+    sub: Any, name: str, func: Any, help_: str, description: str, csv: str | None = None
+) -> argparse.ArgumentParser:
+    """A subcommand that reads REQ.json and writes the result JSON (and optionally CSV)."""
+    p: argparse.ArgumentParser = sub.add_parser(name, help=help_, description=description)
+    p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
+    p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
+    if csv is not None:
+        p.add_argument("--csv", metavar="OUT.csv", help=csv)
+    p.set_defaults(func=func)
+    return p
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``spinweb``."""
     parser = argparse.ArgumentParser(
@@ -283,45 +296,40 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"spinweb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser(
+    _request_command(
+        sub,
         "simulate",
-        help="run the analytical model (body of POST /api/v1/analytical/simulate)",
-        description="Run the analytical 3-DOF model on REQ (JSON, '-' for stdin).",
+        _cmd_simulate,
+        "run the analytical model (body of POST /api/v1/analytical/simulate)",
+        "Run the analytical 3-DOF model on REQ (JSON, '-' for stdin).",
+        csv="also write the time series as CSV",
     )
-    p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
-    p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
-    p.add_argument("--csv", metavar="OUT.csv", help="also write the time series as CSV")
-    p.set_defaults(func=_cmd_simulate)
-
     for name, body in (("budgets", "POST /api/v1/budgets"), ("flywheel", "POST /api/v1/flywheel")):
-        p = sub.add_parser(name, help=f"{name} (body of {body})", description=f"{name} of REQ.")
-        p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
-        p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
-        p.set_defaults(func=_cmd_small)
-
+        _request_command(sub, name, _cmd_small, f"{name} (body of {body})", f"{name} of REQ.")
     for name, body in (
         ("sizing", "POST /api/v1/sizing/torque-power, any grid size"),
         ("mission", "POST /api/v1/sizing/mission, any grid size"),
     ):
-        p = sub.add_parser(name, help=f"{name} (body of {body})", description=f"{name} of REQ.")
-        p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
-        p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
-        p.add_argument("--csv", metavar="OUT.csv", help="also write one row per cell as CSV")
+        p = _request_command(
+            sub,
+            name,
+            _cmd_grid,
+            f"{name} (body of {body})",
+            f"{name} of REQ.",
+            csv="also write one row per cell as CSV",
+        )
         p.add_argument("--workers", type=int, default=None, help="threads (default: cores)")
-        p.set_defaults(func=_cmd_grid)
-
-    p = sub.add_parser(
+    p = _request_command(
+        sub,
         "fe",
-        help="run the 3D finite-element model (the params of an fe job)",
-        description="Run the explicit FE deployment of REQ (JSON: an fe job's params).",
+        _cmd_fe,
+        "run the 3D finite-element model (the params of an fe job)",
+        "Run the explicit FE deployment of REQ (JSON: an fe job's params).",
+        csv="also write the time series as CSV",
     )
-    p.add_argument("request", metavar="REQ.json", help="request file ('-' reads stdin)")
-    p.add_argument("-o", "--output", metavar="OUT.json", help="result JSON (default stdout)")
-    p.add_argument("--csv", metavar="OUT.csv", help="also write the time series as CSV")
     p.add_argument(
         "--estimate", action="store_true", help="print the size and cost of the run, do not run"
     )
-    p.set_defaults(func=_cmd_fe)
 
     p = sub.add_parser(
         "serve",
