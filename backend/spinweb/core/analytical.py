@@ -185,9 +185,12 @@ def pack_system(
 
 
 def initial_state(
-    system: System, control: Control, omega_0: float, initial_length: float
+    system: System, omega_0: float, initial_length: float
 ) -> tuple[np.ndarray, int, int]:
-    """(y0, mode0, s0): arms trailing at L_0, phi_dot = 0; held if they would wind."""
+    """(y0, mode0, s0): arms trailing at L_0 with phi_dot = 0, in rigid rotation at omega_0.
+
+    ``mode0`` is COILED; ``initial_mode_jit`` turns it into HELD if the arms would wind.
+    """
     s0 = -1
     phi_0 = s0 * (system.H - initial_length) / system.hub_radius
     y0 = np.array([omega_0, phi_0, 0.0, 0.0, 0.0, 0.0])
@@ -287,7 +290,7 @@ def simulate(
         flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
     P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
     C = control.pack()
-    y0, mode0, s0 = initial_state(system, control, omega_0, L0)
+    y0, mode0, s0 = initial_state(system, omega_0, L0)
     t_grid = np.linspace(0.0, t_end, samples)
     breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_end), dtype=float)
     atol = tolerance_scales(system, control, omega_0, rtol)

@@ -27,7 +27,15 @@ from typing import Any
 import numpy as np
 
 from . import analytical_kernels as K
-from .analytical import DEFAULT_RTOL, MAX_RATE, MAX_T_END, pack_system, tolerance_scales
+from .analytical import (
+    DEFAULT_INITIAL_FRACTION,
+    DEFAULT_RTOL,
+    MAX_RATE,
+    MAX_T_END,
+    initial_state,
+    pack_system,
+    tolerance_scales,
+)
 from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive
@@ -202,7 +210,7 @@ def _cell_arrays(
     """(y0, P, C, Kc, atol, t_max) of the judged droop runs of one cell."""
     J_f = flywheel.inertia_for(system)
     control = Control("droop", torque_max=0.0, omega_max=omega_max)
-    L0 = 0.01 * system.H
+    L0 = DEFAULT_INITIAL_FRACTION * system.H
     P = pack_system(system, omega_max, L0, J_f, None)
     P[K.P_DEPLOYED_FRACTION] = criteria.deployed_fraction
     C = control.pack()
@@ -211,8 +219,7 @@ def _cell_arrays(
     Kc[K.K_OMEGA_MIN] = criteria.omega_fraction * omega_max
     Kc[K.K_HORIZON] = criteria.horizon
     atol = tolerance_scales(system, control, omega_max, rtol)
-    phi_0 = -(system.H - L0) / system.hub_radius
-    y0 = np.array([omega_max, phi_0, 0.0, 0.0, 0.0, 0.0])
+    y0 = initial_state(system, omega_max, L0)[0]
     t_max = min(MAX_T_END, T_MAX_FACTOR * system.H / (system.hub_radius * omega_max))
     return y0, P, C, Kc, atol, t_max
 
