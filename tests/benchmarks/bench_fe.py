@@ -75,6 +75,7 @@ def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float
             1,
             m.hub_radius,
             1.0,
+            pl.params.mass_damping,
             0.0,
         ]
         fn(*args)  # warm-up / compile

@@ -145,7 +145,8 @@ def test_estimate():
     assert e["stable_time_step"] == pytest.approx(2.5 / math.sqrt(180e9 / 1540), rel=1e-6)
 
 
-def test_kernel_matches_numpy_reference():
+@pytest.mark.parametrize("cmass", [0.0, 0.5])
+def test_kernel_matches_numpy_reference(cmass):
     p = FEParams.from_dict(params())
     pl = solver.plan(p)
     states = []
@@ -165,6 +166,7 @@ def test_kernel_matches_numpy_reference():
             300,
             6.3,
             1.0,
+            cmass,
             0.0,
         )
         fn(*args)

@@ -17,10 +17,13 @@ velocities at half steps ``v^{n-1/2}``):
    attached nodes. This is the discrete angular momentum balance of the constrained
    leapfrog, so ``L = J_h w + sum m (x x v)_z`` changes exactly by ``M dt`` per step, contact
    events included. The droop torque uses the mid-step rate ``(w_prev + w) / 2``.
-4. **Update.** Free nodes: ``v += dt F / m``, ``x += dt v``. Attached nodes: rotated by
-   ``w dt`` (so they stay on the hub surface), ``v`` = chord velocity. A free node that ends
-   inside the hub sticks (coil-back): it is put on the surface and keeps its angular
-   momentum about the axis, the hub absorbs the rest at the next step (perfectly inelastic).
+4. **Update.** Free nodes: ``v += dt F / m - c dt (v - Omega e_z x x)``, ``x += dt v``, with
+   the mass damping ``c`` (``cmass``, 1/s, usually 0) acting on the motion relative to the
+   free nodes' own rigid rotation ``Omega = L_free / I_free`` (no moment about z).
+   Attached nodes: rotated by ``w dt`` (so they stay on the hub surface), ``v`` = chord
+   velocity. A free node that ends inside the hub sticks (coil-back): it is put on the
+   surface and keeps its angular momentum about the axis, the hub absorbs the rest at the
+   next step (perfectly inelastic).
 """
 
 from __future__ import annotations
@@ -133,6 +136,7 @@ def advance_jit(
     nsteps,
     r_h,
     hold,
+    cmass,
     t0,
 ):
     """Advance ``nsteps`` central-difference steps from time ``t0`` (in place).
@@ -168,11 +172,11 @@ def advance_jit(
         I_att = 0.0
         L_att = 0.0
         tau = 0.0
+        I_free = 0.0
+        L_free = 0.0
         om2 = om * om
         for i in range(P):
             fl = flag[i]
-            if fl == 0:
-                continue
             xi = x[i, 0]
             yi = x[i, 1]
             if fl == 1:
@@ -181,7 +185,11 @@ def advance_jit(
                 if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
                     flag[i] = 0
                     releases += 1.0
-                    continue
+                    fl = 0
+            if fl == 0:
+                I_free += mass[i] * (xi * xi + yi * yi)
+                L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+                continue
             I_att += mass[i] * (xi * xi + yi * yi)
             L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
             tau += xi * force[i, 1] - yi * force[i, 0]
@@ -221,6 +229,10 @@ def advance_jit(
         dth = w * dt
         c = math.cos(dth)
         s = math.sin(dth)
+        # mass damping of the free nodes' motion relative to their own rigid rotation
+        # (rate om_free = L_free / I_free): no torque about z, so L is kept exactly
+        cd = cmass * dt
+        om_free = L_free / I_free if I_free > 0.0 else 0.0
         if step == nsteps - 1:
             for i in range(P):
                 vprev[i, 0] = v[i, 0]
@@ -229,9 +241,9 @@ def advance_jit(
         for i in range(P):
             if flag[i] == 0:
                 im = dt * inv_mass[i]
-                v[i, 0] += force[i, 0] * im
-                v[i, 1] += force[i, 1] * im
-                v[i, 2] += force[i, 2] * im
+                v[i, 0] += force[i, 0] * im - cd * (v[i, 0] + om_free * x[i, 1])
+                v[i, 1] += force[i, 1] * im - cd * (v[i, 1] - om_free * x[i, 0])
+                v[i, 2] += force[i, 2] * im - cd * v[i, 2]
                 x[i, 0] += dt * v[i, 0]
                 x[i, 1] += dt * v[i, 1]
                 x[i, 2] += dt * v[i, 2]

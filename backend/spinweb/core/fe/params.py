@@ -32,6 +32,7 @@ MAX_CELLS = 400  # most grid cells along a side (S / w)
 DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (design.md §4: 40-80)
 MAX_ARM_ELEMENTS = 2000
 MAX_CFL = 4.0  # > 1 is unstable; allowed only to exercise the instability check
+MAX_MASS_DAMPING = 10.0  # [1/s]; explicit damping needs c dt << 1 (dt ~ 1e-4 s here)
 
 _TOP_KEYS = {
     "system",
@@ -43,6 +44,7 @@ _TOP_KEYS = {
     "mesh_width",
     "cable",
     "damping",
+    "mass_damping",
     "cfl",
     "snapshots",
     "arm_elements",
@@ -115,6 +117,12 @@ class FEParams:
     damping : float
         Stiffness-proportional damping as a fraction of critical at the mesh's top
         frequency (0 = undamped, the default).
+    mass_damping : float
+        Rate ``c`` [1/s] of the mass-proportional damping of the free nodes' velocity
+        relative to their own rigid rotation (``-c m (v - Omega e_z x r)``, ``Omega`` the
+        free nodes' mean rate ``L / I``): damps the web's slow out-of-plane and in-plane
+        motion, which stiffness-proportional damping does not reach, without any torque
+        about the axis (0 = none, the default; docs/fe.md, "Damping").
     cfl : float
         Safety factor on the CFL-stable time step.
     snapshots : int
@@ -146,6 +154,7 @@ class FEParams:
     youngs_modulus: float = DEFAULT_YOUNGS_MODULUS
     density: float = DEFAULT_DENSITY
     damping: float = 0.0
+    mass_damping: float = 0.0
     cfl: float = DEFAULT_CFL
     snapshots: int = DEFAULT_SNAPSHOTS
     arm_elements: int = DEFAULT_ARM_ELEMENTS
@@ -249,6 +258,10 @@ class FEParams:
         damping = non_negative("damping", 0.0 if damping is None else damping)
         if damping >= 1.0:
             raise InvalidInput("damping", "must be below 1 (a fraction of critical damping)")
+        mass_damping = p.get("mass_damping", 0.0)
+        mass_damping = non_negative("mass_damping", 0.0 if mass_damping is None else mass_damping)
+        if mass_damping > MAX_MASS_DAMPING:
+            raise InvalidInput("mass_damping", f"must be at most {MAX_MASS_DAMPING:g} 1/s")
         cfl = positive("cfl", p.get("cfl", DEFAULT_CFL) or DEFAULT_CFL)
         if cfl > MAX_CFL:
             raise InvalidInput("cfl", f"must be at most {MAX_CFL:g}")
@@ -277,6 +290,7 @@ class FEParams:
             youngs_modulus=E,
             density=rho,
             damping=damping,
+            mass_damping=mass_damping,
             cfl=cfl,
             snapshots=snapshots,
             arm_elements=arm_elements,
@@ -311,6 +325,7 @@ class FEParams:
             "mesh_width": self.mesh_width,
             "cable": {"youngs_modulus": self.youngs_modulus, "density": self.density},
             "damping": self.damping,
+            "mass_damping": self.mass_damping,
             "cfl": self.cfl,
             "snapshots": self.snapshots,
             "arm_elements": self.arm_elements,

@@ -44,6 +44,7 @@ def advance_numpy(
     nsteps: int,
     r_h: float,
     hold: float,
+    cmass: float,
     t0: float,
 ) -> int:
     """Numpy twin of :func:`~spinweb.core.fe.kernels.advance_jit` (in place)."""
@@ -113,9 +114,16 @@ def advance_numpy(
         hub[K.H_TORQUE] = torque
         if step == nsteps - 1:
             vprev[:] = v
-        # update: free nodes
+        # update: free nodes, with the mass damping relative to their rigid rotation
         fr_ = ~att
-        v[fr_] += dt * force[fr_] * inv_mass[fr_, None]
+        xf, yf = x[fr_, 0], x[fr_, 1]
+        I_free = float(np.sum(mass[fr_] * (xf * xf + yf * yf)))
+        L_free = float(np.sum(mass[fr_] * (xf * v[fr_, 1] - yf * v[fr_, 0])))
+        om_free = L_free / I_free if I_free > 0.0 else 0.0
+        rel = v[fr_].copy()
+        rel[:, 0] += om_free * yf
+        rel[:, 1] -= om_free * xf
+        v[fr_] += dt * force[fr_] * inv_mass[fr_, None] - cmass * dt * rel
         x[fr_] += dt * v[fr_]
         r2 = x[:, 0] ** 2 + x[:, 1] ** 2
         cap = fr_ & (r2 < rh2)

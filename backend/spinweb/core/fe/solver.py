@@ -402,6 +402,7 @@ def run(
                     nsteps,
                     full.hub_radius,
                     p.hold_factor,
+                    p.mass_damping,
                     step * pl.dt,
                 )
                 kernel_time += time.perf_counter() - tk
@@ -564,6 +565,7 @@ def _summary(
         )
         if p.deployment != "arms"
         else bool(t.size and L[-1] >= DEPLOYED_FRACTION * H),
+        **_wound_back(t, L >= DEPLOYED_FRACTION * H, s["attached_nodes"]),
         "captures": int(hub[K.H_CAPTURES]),
         "releases": int(hub[K.H_RELEASES]),
         "nodes": m.n_nodes,
@@ -583,6 +585,18 @@ def _summary(
     return summary
 
 
+def _wound_back(t: np.ndarray, deployed: np.ndarray, attached: np.ndarray) -> dict[str, Any]:
+    """Nodes the hub winds back onto itself after the arms first reach ``DEPLOYED_FRACTION``:
+    the rise of ``attached_nodes`` over its value at that time, and when it peaks."""
+    if not deployed.any():
+        return {"nodes_wound_back": 0, "t_nodes_wound_back": None}
+    i0 = int(np.argmax(deployed))
+    rise = attached[i0:] - attached[i0]
+    k = int(np.argmax(rise))
+    n = int(max(rise[k], 0.0))
+    return {"nodes_wound_back": n, "t_nodes_wound_back": float(t[i0 + k]) if n > 0 else None}
+
+
 def _warnings(
     pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any], status: str
 ) -> list[str]:
@@ -596,6 +610,13 @@ def _warnings(
             f"energy grew by {-np.nanmin(diss):.4g} J beyond the torque work "
             f"({-np.nanmin(diss) / E0:.2%} of the initial energy): consider a smaller cfl or "
             "some damping"
+        )
+    ring = 8 * int(summary["tie_ring"] or 1)
+    if pl.params.deployment != "arms" and summary["nodes_wound_back"] > ring:
+        out.append(
+            f"the hub wound the web back onto itself: {summary['nodes_wound_back']} more nodes "
+            f"on the hub at t = {summary['t_nodes_wound_back']:.4g} s than when the arms were "
+            "out (the hub runs ahead of a slack web)"
         )
     if status == "succeeded" and pl.params.deployment != "arms" and not summary["deployed"]:
         out.append(
