@@ -94,4 +94,7 @@ def test_wound_back_counts_nodes_attached_after_deployment():
     attached = np.array([1677.0, 40.0, 25.0, 30.0, 123.0, 100.0])
     assert _wound_back(t, deployed, attached) == {"nodes_wound_back": 98, "t_nodes_wound_back": 4.0}
     assert _wound_back(t, deployed, np.full(6, 25.0))["nodes_wound_back"] == 0
+    # the count is taken from the least value since deployment, not from the value then
+    later = np.array([1677.0, 600.0, 580.0, 50.0, 350.0, 25.0])
+    assert _wound_back(t, deployed, later) == {"nodes_wound_back": 300, "t_nodes_wound_back": 4.0}
     assert _wound_back(t, np.zeros(6, bool), attached)["t_nodes_wound_back"] is None

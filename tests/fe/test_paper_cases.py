@@ -33,9 +33,10 @@ def test_one_step_droop_corners_deploy():
 
 @pytest.mark.xfail(
     strict=False,
-    reason="measured 0.82 at 300 s (max 0.88 over 200-300 s): the square net's neutral shear "
-    "mode and undamped low-frequency web motion keep ~15 % of the cables flickering slack at "
-    "the 1e-6 strain scale; see docs/fe.md, 'Open points'",
+    reason="measured 0.82 at 300 s: undamped, the web's slow motion keeps its cables "
+    "flickering; and the end state is chaotic (a 1e-9 change of omega_0 moves it by 0.3), so "
+    "a single run cannot decide the criterion: with mass_damping 0.01-0.05 1/s it holds in 5-8 "
+    "of 10 perturbed runs (docs/fe.md, 'Sensitivity'; tests/fe/make_fe_sensitivity.py)",
 )
 def test_one_step_droop_cables_taut_at_300s():
     r = _run("fe_one_step_droop.json")

@@ -163,6 +163,7 @@ def advance_jit(
     releases = hub[H_RELEASES]
     torque = hub[H_TORQUE]
     switched = hub[H_SWITCHED]
+    damp_free = cmass > 0.0
     done = 0
     for step in range(nsteps):
         t = t0 + step * dt
@@ -187,8 +188,9 @@ def advance_jit(
                     releases += 1.0
                     fl = 0
             if fl == 0:
-                I_free += mass[i] * (xi * xi + yi * yi)
-                L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+                if damp_free:
+                    I_free += mass[i] * (xi * xi + yi * yi)
+                    L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
                 continue
             I_att += mass[i] * (xi * xi + yi * yi)
             L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
@@ -241,9 +243,14 @@ def advance_jit(
         for i in range(P):
             if flag[i] == 0:
                 im = dt * inv_mass[i]
-                v[i, 0] += force[i, 0] * im - cd * (v[i, 0] + om_free * x[i, 1])
-                v[i, 1] += force[i, 1] * im - cd * (v[i, 1] - om_free * x[i, 0])
-                v[i, 2] += force[i, 2] * im - cd * v[i, 2]
+                if damp_free:
+                    v[i, 0] += force[i, 0] * im - cd * (v[i, 0] + om_free * x[i, 1])
+                    v[i, 1] += force[i, 1] * im - cd * (v[i, 1] - om_free * x[i, 0])
+                    v[i, 2] += force[i, 2] * im - cd * v[i, 2]
+                else:
+                    v[i, 0] += force[i, 0] * im
+                    v[i, 1] += force[i, 1] * im
+                    v[i, 2] += force[i, 2] * im
                 x[i, 0] += dt * v[i, 0]
                 x[i, 1] += dt * v[i, 1]
                 x[i, 2] += dt * v[i, 2]

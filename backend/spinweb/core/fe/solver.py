@@ -587,11 +587,11 @@ def _summary(
 
 def _wound_back(t: np.ndarray, deployed: np.ndarray, attached: np.ndarray) -> dict[str, Any]:
     """Nodes the hub winds back onto itself after the arms first reach ``DEPLOYED_FRACTION``:
-    the rise of ``attached_nodes`` over its value at that time, and when it peaks."""
+    the largest rise of ``attached_nodes`` over its least value since that time, and when."""
     if not deployed.any():
         return {"nodes_wound_back": 0, "t_nodes_wound_back": None}
     i0 = int(np.argmax(deployed))
-    rise = attached[i0:] - attached[i0]
+    rise = attached[i0:] - np.minimum.accumulate(attached[i0:])
     k = int(np.argmax(rise))
     n = int(max(rise[k], 0.0))
     return {"nodes_wound_back": n, "t_nodes_wound_back": float(t[i0 + k]) if n > 0 else None}
@@ -614,9 +614,9 @@ def _warnings(
     ring = 8 * int(summary["tie_ring"] or 1)
     if pl.params.deployment != "arms" and summary["nodes_wound_back"] > ring:
         out.append(
-            f"the hub wound the web back onto itself: {summary['nodes_wound_back']} more nodes "
-            f"on the hub at t = {summary['t_nodes_wound_back']:.4g} s than when the arms were "
-            "out (the hub runs ahead of a slack web)"
+            f"the hub wound {summary['nodes_wound_back']} nodes of the web back onto itself "
+            f"after the arms were out (by t = {summary['t_nodes_wound_back']:.4g} s; the hub "
+            "runs ahead of a slack web)"
         )
     if status == "succeeded" and pl.params.deployment != "arms" and not summary["deployed"]:
         out.append(

@@ -1,0 +1,212 @@
+"""Sensitivity of the one-step deployment's end state (docs/fe.md, "Sensitivity").
+
+    PYTHONPATH=backend .venv/bin/python tests/fe/make_fe_sensitivity.py [--workers 2]
+
+Runs the paper's one-step case (examples/fe_one_step_droop.json, 300 s) for three levels of
+``mass_damping`` and, for each, a set of small numerical perturbations (output sampling, and
+so the time step; the CFL safety factor; the stiffness-proportional damping; the initial spin
+rate changed in its ninth digit). Each run is
+about 45 s of one core; results are cached in tests/artifacts/fe_sensitivity (delete it to
+recompute). Writes docs/img/fe_sensitivity.png and prints the tables quoted in docs/fe.md.
+Also measures, for each damping level, how the cables' tension flickers: the run's final
+state is continued for three output intervals step by step, counting per cable the share of
+steps it is taut.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pickle
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "backend"))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from spinweb.core.fe import kernels as K  # noqa: E402
+from spinweb.core.fe import run  # noqa: E402
+from spinweb.core.fe.solver import _State, plan  # noqa: E402
+
+IMG = ROOT / "docs" / "img"
+CACHE = ROOT / "tests" / "artifacts" / "fe_sensitivity"
+BASE = json.loads((ROOT / "examples" / "fe_one_step_droop.json").read_text())
+MASS_DAMPING = (0.0, 0.01, 0.02, 0.03, 0.05)  # [1/s]
+PERTURBATIONS: dict[str, dict] = {
+    "example": {},
+    "samples 801": {"samples": 801},
+    "samples 1201": {"samples": 1201},
+    "cfl 0.7": {"cfl": 0.7},
+    "cfl 0.75": {"cfl": 0.75},
+    "ζ 0.02": {"damping": 0.02},
+    "ζ 0.03": {"damping": 0.03},
+    "ζ 0.07": {"damping": 0.07},
+    "ζ 0.1": {"damping": 0.1},
+    "ω_0 (1 + 1e-9)": {"omega_0": math.pi / 10 * (1.0 + 1e-9)},
+}
+KEEP = ("t", "taut_fraction", "attached_nodes", "alpha", "corner_radius", "omega_hub")
+TAUT = 0.9
+
+
+def params(c: float, over: dict) -> dict:
+    p = json.loads(json.dumps(BASE))
+    p["snapshots"] = 0
+    p["mass_damping"] = c
+    for k, v in over.items():
+        if k in ("samples", "omega_0"):
+            p["simulation"][k] = v
+        else:
+            p[k] = v
+    return p
+
+
+def one(c: float, name: str) -> dict:
+    CACHE.mkdir(parents=True, exist_ok=True)
+    f = CACHE / f"c{c:g}_{name.replace(' ', '_')}.pkl"
+    if f.exists():
+        return pickle.loads(f.read_bytes())
+    p = params(c, PERTURBATIONS[name])
+    r = run(p)
+    out = {
+        "status": r.status,
+        "series": {k: r.series[k] for k in KEEP},
+        "summary": {k: r.summary[k] for k in ("nodes_wound_back", "t_nodes_wound_back")},
+        "final_state": r.final_state,
+        "params": p,
+    }
+    f.write_bytes(pickle.dumps(out))
+    print(f"  c = {c:g}, {name}: taut {r.series['taut_fraction'][-1]:.3f}", flush=True)
+    return out
+
+
+def flicker(res: dict, intervals: int = 3) -> list[tuple[float, float, float, float]]:
+    """Continue the final state step by step; per output interval: (share of cables taut for
+    every step, share taut for at least half of the steps, least and largest instantaneous
+    taut fraction)."""
+    pl = plan(res["params"])
+    m = pl.model
+    fs = res["final_state"]
+    st = _State(m, fs["x"], fs["v"], fs["flag"])
+    st.vprev[:] = st.v
+    hub = np.zeros(K.H_SIZE)
+    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = fs["omega"]
+    hub[K.H_THETA] = fs["theta"]
+    hub[K.H_J] = m.hub_inertia
+    p = pl.params
+    ctrl = p.control.pack()
+    beta = 2.0 * p.damping / m.omega_max() if p.damping > 0 else 0.0
+    t = p.t_end
+    out = []
+    for _ in range(intervals):
+        count = np.zeros(st.elem.shape[0])
+        inst = []
+        for k in range(pl.substeps):
+            K.advance_jit(
+                *st.kernel_arrays(),
+                beta,
+                st.force,
+                hub,
+                ctrl,
+                pl.dt,
+                1,
+                m.hub_radius,
+                p.hold_factor,
+                p.mass_damping,
+                t,
+            )
+            t += pl.dt
+            d = K.diagnostics_jit(
+                st.x,
+                st.v,
+                st.vprev,
+                st.mass,
+                st.flag,
+                st.elem,
+                st.l0,
+                st.kel,
+                st.ez,
+                st.use_ez,
+                st.internal,
+                hub,
+                pl.dt,
+                st.tension,
+            )
+            count += st.tension > 0.0
+            if k % 50 == 0:
+                inst.append(d[K.D_TAUT] / d[K.D_COUNTED])
+        share = count / pl.substeps
+        always, most = float((share == 1.0).mean()), float((share >= 0.5).mean())
+        out.append((always, most, min(inst), max(inst)))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    jobs = [(c, n) for c in MASS_DAMPING for n in PERTURBATIONS]
+    with ThreadPoolExecutor(a.workers) as ex:
+        res = dict(zip(jobs, ex.map(lambda j: one(*j), jobs), strict=True))
+
+    print("\n| perturbation | " + " | ".join(f"c = {c:g} 1/s" for c in MASS_DAMPING) + " |")
+    print("| --- |" + " --- |" * len(MASS_DAMPING))
+    for n in PERTURBATIONS:
+        cells = []
+        for c in MASS_DAMPING:
+            r = res[(c, n)]
+            s = r["series"]
+            late = s["t"] >= 290.0
+            cell = f"{s['taut_fraction'][-1]:.2f} ({s['taut_fraction'][late].mean():.2f})"
+            wb = r["summary"]["nodes_wound_back"]
+            if wb > 16:
+                cell += f", {wb} wound back"
+            cells.append(cell)
+        print(f"| {n} | " + " | ".join(cells) + " |")
+    cells = []
+    for c in MASS_DAMPING:
+        final = np.array([res[(c, n)]["series"]["taut_fraction"][-1] for n in PERTURBATIONS])
+        ok = int((final >= TAUT).sum())
+        cells.append(f"median {np.median(final):.2f}, {ok}/{final.size} >= {TAUT}")
+    print("| all | " + " | ".join(cells) + " |")
+
+    print("\nflicker after 300 s (always taut, taut >= half the steps, instantaneous range):")
+    for c in MASS_DAMPING:
+        for w in flicker(res[(c, "example")]):
+            print(f"  c = {c:g}: {w[0]:.2f} {w[1]:.2f} {w[2]:.2f}-{w[3]:.2f}")
+
+    cols = 3
+    rows = -(-(len(MASS_DAMPING) + 1) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.6 * rows), sharey=True)
+    flat = list(np.ravel(axes))
+    for ax, c in zip(flat, MASS_DAMPING, strict=False):
+        for n in PERTURBATIONS:
+            s = res[(c, n)]["series"]
+            ax.plot(s["t"], s["taut_fraction"], lw=0.8 if n != "example" else 1.6, label=n)
+        ax.axhline(TAUT, color="k", ls="--", lw=0.8)
+        ax.set_title(f"mass_damping = {c:g} 1/s")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("taut_fraction")
+        ax.set_xlim(150, 300)
+        ax.grid(alpha=0.3)
+    handles, labels = flat[0].get_legend_handles_labels()
+    for ax in flat[len(MASS_DAMPING) :]:
+        ax.axis("off")
+    flat[-1].legend(handles, labels, loc="center", fontsize=9, title="perturbation")
+    fig.suptitle("One-step droop 126 N m / π/10: taut fraction under small perturbations")
+    fig.tight_layout()
+    IMG.mkdir(parents=True, exist_ok=True)
+    fig.savefig(IMG / "fe_sensitivity.png", dpi=110)
+    print(f"\nwrote {IMG / 'fe_sensitivity.png'}")
+
+
+if __name__ == "__main__":
+    main()
