@@ -185,6 +185,8 @@ def _cmd_fe(args: argparse.Namespace) -> int:
     if args.estimate:
         _write(args.output, dumps(est, indent=2))
         return EXIT_OK
+    if args.ensemble is not None:
+        return _fe_ensemble(args, params)
     stop = threading.Event()
     bar = ProgressBar("fe")
     try:
@@ -201,6 +203,56 @@ def _cmd_fe(args: argparse.Namespace) -> int:
         print(f"warning: {warning}", file=sys.stderr)
     if result.status != "succeeded":
         print(f"error: the FE run {result.status}: {result.message}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _fe_ensemble(args: argparse.Namespace, params: Any) -> int:
+    """``spinweb fe REQ --ensemble N``: the perturbed ensemble, one line per member."""
+    import threading
+
+    from spinweb.core.errors import InvalidInput
+    from spinweb.core.fe import run_ensemble
+    from spinweb.progress import ProgressBar
+    from spinweb.schemas.service import dumps
+
+    stop = threading.Event()
+    bar = ProgressBar("fe ensemble")
+    try:
+        result = run_ensemble(
+            params,
+            members=args.ensemble,
+            perturbation=args.perturbation,
+            workers=args.workers,
+            progress=bar.update,
+            cancel=stop.is_set,
+        )
+    except InvalidInput as exc:
+        raise _InputError([f"{exc.field}: {exc.rule}"]) from None
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        stop.set()
+        raise
+    finally:
+        bar.close()
+    _write(args.output, dumps(result.to_dict()))
+    if args.csv:
+        _write(args.csv, result.to_csv())
+    for m in result.members:
+        s = m["summary"]
+        taut = s.get("taut_fraction_final")
+        radius = s.get("corner_radius_final")
+        print(
+            f"member {m['member']}: {m['status']}, omega_0 {m['omega_0']:.12g} rad/s, "
+            f"taut {'-' if taut is None else f'{taut:.3f}'}, corner radius "
+            f"{'-' if radius is None else f'{radius:.4g}'} m, deployed {s.get('deployed')}, "
+            f"wound back {s.get('nodes_wound_back')}",
+            file=sys.stderr,
+        )
+    share = result.fractions.get("deployed")
+    if share is not None:
+        print(f"deployed in {share:.0%} of the members that ran", file=sys.stderr)
+    if result.status != "succeeded":
+        print(f"error: the ensemble {result.status}: {result.message}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 
@@ -329,6 +381,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--estimate", action="store_true", help="print the size and cost of the run, do not run"
+    )
+    p.add_argument(
+        "--ensemble",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run N members with omega_0 perturbed (the spread of a chaotic deployment)",
+    )
+    p.add_argument(
+        "--perturbation",
+        type=float,
+        default=1e-9,
+        help="relative step of omega_0 between ensemble members (default 1e-9)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="ensemble members at once (default: cores)"
     )
 
     p = sub.add_parser(

@@ -45,3 +45,23 @@ def test_fe_bad_input(tmp_path, capsys):
     f.write_text(json.dumps(d))
     assert main(["fe", str(f)]) == 2
     assert "mesh_width" in capsys.readouterr().err
+
+
+def test_fe_ensemble_writes_members_and_csv(tmp_path, capsys):
+    f = small_request(tmp_path)
+    out, csv = tmp_path / "ens.json", tmp_path / "ens.csv"
+    argv = ["fe", str(f), "--ensemble", "3", "--workers", "2", "-o", str(out), "--csv", str(csv)]
+    assert main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["status"] == "succeeded" and len(d["members"]) == 3
+    assert d["statistics"]["taut_fraction_final"]["n"] == 3
+    assert len(d["series"]["taut_fraction"]) == 3 and len(d["series"]["t"]) == 31
+    assert len(csv.read_text().splitlines()) == 4  # header + one row per member
+    err = capsys.readouterr().err
+    assert "member 2: succeeded" in err and "deployed in" in err
+
+
+def test_fe_ensemble_bad_size(tmp_path, capsys):
+    f = small_request(tmp_path)
+    assert main(["fe", str(f), "--ensemble", "0"]) == 2
+    assert "members" in capsys.readouterr().err

@@ -11,10 +11,14 @@ Public API
     returns an :class:`FEResult`.
 :func:`run_from_file`
     :func:`run` on a JSON request file.
+:func:`run_ensemble`
+    The same request run several times with the initial rate perturbed in its ninth digit,
+    in parallel threads: the spread of a chaotic deployment (:class:`EnsembleResult`).
 
 Modules: :mod:`.params` (inputs), :mod:`.mesh` (net and model), :mod:`.fold` (folded and
 deployed geometries), :mod:`.kernels` (compiled step), :mod:`.reference` (the same step in
-plain numpy), :mod:`.solver` (time loop), :mod:`.results` (result object).
+plain numpy), :mod:`.solver` (time loop), :mod:`.results` (result object), :mod:`.ensemble`
+(perturbed ensembles).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .ensemble import EnsembleResult, run_ensemble
 from .fold import build_model, tie_ring_index
 from .mesh import CONTACT, FREE, TIED, Model
 from .params import FEParams
@@ -48,6 +53,7 @@ __all__ = [
     "SERIES_UNITS",
     "TIED",
     "Cancel",
+    "EnsembleResult",
     "FEParams",
     "FEResult",
     "Model",
@@ -57,6 +63,7 @@ __all__ = [
     "estimate",
     "plan",
     "run",
+    "run_ensemble",
     "run_from_file",
     "tie_ring_index",
 ]

@@ -1,0 +1,223 @@
+"""Ensembles of FE runs under a tiny perturbation: the spread of a chaotic deployment.
+
+The web's state after a few hundred seconds can depend on its inputs beyond any physical
+precision (docs/fe.md, "Sensitivity": changing ``omega_0`` in its ninth digit moves the
+one-step case's taut fraction at 300 s from 0.96 to 0.66). One run then answers "does it
+deploy?" by chance. :func:`run_ensemble` runs the request ``members`` times, member ``k`` with
+the initial rate ``omega_0 (1 + k eps)`` (``k eps`` rad/s when ``omega_0`` is 0; member 0
+is the request itself), in parallel threads (the kernels release the GIL), and returns
+every member's summary, the spread of the summary numbers and the share of members that
+deployed, reversed the hub, and so on.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInput
+from .params import FEParams
+from .results import FEResult
+from .solver import Cancel, Progress, run
+
+DEFAULT_MEMBERS = 8
+MAX_MEMBERS = 64
+DEFAULT_PERTURBATION = 1e-9  # relative step of omega_0 between members
+MAX_PERTURBATION = 1e-3  # larger is a parameter study, not a perturbation
+# summary numbers whose spread is reported (min, median, max, mean over the members that ran)
+STATISTICS = (
+    "t_deployed",
+    "omega_hub_min",
+    "t_hub_reversal",
+    "torque_peak",
+    "power_hub_peak",
+    "energy_hub",
+    "corner_radius_final",
+    "taut_fraction_final",
+    "alpha_final",
+    "nodes_wound_back",
+)
+FLAGS = ("deployed", "hub_reversed")  # share of members for which the summary flag is true
+SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached_nodes")
+
+
+def _members(value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+        raise InvalidInput("members", "must be an integer")
+    n = int(value)
+    if not 1 <= n <= MAX_MEMBERS:
+        raise InvalidInput("members", f"must be between 1 and {MAX_MEMBERS}")
+    return n
+
+
+def _perturbation(value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InvalidInput("perturbation", "must be a finite number")
+    eps = float(value)
+    if not 0.0 < eps <= MAX_PERTURBATION:
+        rule = f"must be greater than 0 and at most {MAX_PERTURBATION:g}"
+        raise InvalidInput("perturbation", rule)
+    return eps
+
+
+def member_rates(omega_0: float, members: int, perturbation: float) -> list[float]:
+    """Initial hub rates of the members [rad/s]: ``omega_0 (1 + k eps)``, or ``k eps``."""
+    if omega_0 == 0.0:
+        return [k * perturbation for k in range(members)]
+    return [omega_0 * (1.0 + k * perturbation) for k in range(members)]
+
+
+@dataclass
+class EnsembleResult:
+    """Outcome of :func:`run_ensemble`.
+
+    ``status`` is ``"succeeded"`` when every member reached ``t_end``, ``"cancelled"`` when
+    the ensemble was stopped, else ``"failed"`` (a member's message says why). ``members``
+    holds each member's ``omega_0``, status, message and summary; ``statistics`` the min,
+    median, max and mean of :data:`STATISTICS` over the members that succeeded (``None``
+    entries, e.g. no reversal, left out, with their count in ``n``); ``fractions`` the share
+    of succeeded members with each of :data:`FLAGS`; ``series`` the time grid ``t`` and, for
+    each of :data:`SERIES`, one row per member.
+    """
+
+    status: str
+    message: str
+    members: list[dict[str, Any]]
+    statistics: dict[str, dict[str, float | int | None]]
+    fractions: dict[str, float | None]
+    series: dict[str, np.ndarray]
+    inputs: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (non-finite numbers as ``None``)."""
+
+        def clean(a: np.ndarray) -> list[Any]:
+            return [[None if not math.isfinite(x) else float(x) for x in row] for row in a]
+
+        series: dict[str, Any] = {"t": [float(x) for x in self.series["t"]]}
+        for k in SERIES:
+            series[k] = clean(self.series[k])
+        return {
+            "status": self.status,
+            "message": self.message,
+            "members": self.members,
+            "statistics": self.statistics,
+            "fractions": self.fractions,
+            "series": series,
+            "inputs": self.inputs,
+        }
+
+    def to_csv(self) -> str:
+        """One row per member: ``member, omega_0, status`` and the :data:`STATISTICS` and
+        :data:`FLAGS` of its summary."""
+        cols = ["member", "omega_0", "status", *STATISTICS, *FLAGS]
+        lines = [",".join(cols)]
+        for m in self.members:
+            row = [str(m["member"]), repr(m["omega_0"]), m["status"]]
+            for k in (*STATISTICS, *FLAGS):
+                v = m["summary"].get(k)
+                row.append("" if v is None else str(v))
+            lines.append(",".join(row))
+        return "\n".join(lines) + "\n"
+
+
+def _spread(values: list[Any]) -> dict[str, float | int | None]:
+    x = np.array([float(v) for v in values if v is not None], dtype=float)
+    if x.size == 0:
+        return {"n": 0, "min": None, "median": None, "max": None, "mean": None}
+    return {
+        "n": int(x.size),
+        "min": float(x.min()),
+        "median": float(np.median(x)),
+        "max": float(x.max()),
+        "mean": float(x.mean()),
+    }
+
+
+def run_ensemble(
+    params: FEParams | Mapping[str, Any],
+    members: int = DEFAULT_MEMBERS,
+    perturbation: float = DEFAULT_PERTURBATION,
+    workers: int | None = None,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
+) -> EnsembleResult:
+    """Run ``members`` copies of an FE request with perturbed initial rates (module doc).
+
+    ``workers`` threads run members at once (default: the machine's cores, at most
+    ``members``); ``progress(fraction, message)`` reports the members' mean progress,
+    ``cancel()`` stops every member at its next check.
+    """
+    p = FEParams.coerce(params)
+    n = _members(members)
+    eps = _perturbation(perturbation)
+    rates = member_rates(p.omega_0, n, eps)
+    threads = max(1, min(n, workers if workers is not None else (os.cpu_count() or 1)))
+    done = [0.0] * n
+    lock = threading.Lock()
+    stopped = threading.Event()
+
+    def is_cancelled() -> bool:
+        if cancel is not None and cancel():
+            stopped.set()
+        return stopped.is_set()
+
+    def one(k: int) -> FEResult:
+        def report(fraction: float, message: str) -> None:
+            if progress is None:
+                return
+            with lock:
+                done[k] = fraction
+                total = sum(done) / n
+                finished = sum(1 for f in done if f >= 1.0)
+            progress(total, f"{finished} of {n} members done; member {k}: {message}")
+
+        return run(replace(p, omega_0=rates[k]), progress=report, cancel=is_cancelled)
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        results = list(pool.map(one, range(n)))
+
+    out_members: list[dict[str, Any]] = []
+    for k, r in enumerate(results):
+        summary = {key: r.summary.get(key) for key in (*STATISTICS, *FLAGS)}
+        out_members.append(
+            {
+                "member": k,
+                "omega_0": rates[k],
+                "status": r.status,
+                "message": r.message,
+                "summary": summary,
+                "warnings": list(r.warnings),
+            }
+        )
+    ok = [m for m in out_members if m["status"] == "succeeded"]
+    statistics = {k: _spread([m["summary"][k] for m in ok]) for k in STATISTICS}
+    fractions: dict[str, float | None] = {
+        k: (sum(1 for m in ok if m["summary"][k]) / len(ok)) if ok else None for k in FLAGS
+    }
+    t = np.linspace(0.0, p.t_end, p.samples)
+    series: dict[str, np.ndarray] = {"t": t}
+    for key in SERIES:
+        rows = np.full((n, p.samples), np.nan)
+        for k, r in enumerate(results):
+            s = r.series[key]
+            rows[k, : s.shape[0]] = s
+        series[key] = rows
+    statuses = {m["status"] for m in out_members}
+    if statuses == {"succeeded"}:
+        status, message = "succeeded", f"All {n} members reached t_end."
+    elif "cancelled" in statuses:
+        status, message = "cancelled", f"Cancelled; {len(ok)} of {n} members had reached t_end."
+    else:
+        bad = next(m for m in out_members if m["status"] == "failed")
+        status = "failed"
+        message = f"{n - len(ok)} of {n} members failed; member {bad['member']}: {bad['message']}"
+    inputs = {**p.as_dict(), "members": n, "perturbation": eps}
+    return EnsembleResult(status, message, out_members, statistics, fractions, series, inputs)

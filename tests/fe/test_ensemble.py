@@ -1,0 +1,102 @@
+"""Perturbed FE ensembles (``run_ensemble``): member 0 is the request itself, the members'
+initial rates step by the perturbation, the spread is that of the members, threads do not
+change results, bad sizes are refused, and a cancel stops every member."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fe_cases import PI_10
+
+from spinweb.core.errors import InvalidInput
+from spinweb.core.fe import run, run_ensemble
+from spinweb.core.fe.ensemble import STATISTICS, member_rates
+
+
+def small(**over):
+    p = {
+        "system": {
+            "hub_mass": 100.0,
+            "hub_radius": 2.0,
+            "web_side": 20.0,
+            "web_mass": 2.0,
+            "corner_mass": 0.1,
+            "arms": 4,
+        },
+        "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
+        "simulation": {"t_end": 6.0, "samples": 61, "omega_0": 2.0},
+        "mesh_width": 2.5,
+        "damping": 0.05,
+        "snapshots": 0,
+    }
+    p.update(over)
+    return p
+
+
+def test_member_rates():
+    assert member_rates(PI_10, 3, 1e-9) == [PI_10, PI_10 * (1 + 1e-9), PI_10 * (1 + 2e-9)]
+    assert member_rates(0.0, 3, 1e-6) == [0.0, 1e-6, 2e-6]
+
+
+def test_ensemble_members_statistics_and_threads():
+    p = small()
+    seen = []
+    e = run_ensemble(
+        p, members=3, perturbation=1e-6, workers=2, progress=lambda f, m: seen.append(f)
+    )
+    assert e.status == "succeeded", e.message
+    assert [m["omega_0"] for m in e.members] == member_rates(2.0, 3, 1e-6)
+    # member 0 is the request itself, bit for bit
+    plain = run(p)
+    assert np.array_equal(e.series["taut_fraction"][0], plain.series["taut_fraction"])
+    assert e.members[0]["summary"]["omega_hub_min"] == plain.summary["omega_hub_min"]
+    # the members differ: at the start by the perturbation, later by far more (the coil's
+    # lift-off is a threshold, so a 2e-6 change of the rate moves it by a step or more)
+    w = e.series["omega_hub"]
+    assert abs(w[2, 0] - w[0, 0]) == pytest.approx(4e-6, rel=1e-3)
+    assert np.abs(w[2] - w[0]).max() > 1e-4
+    for key in STATISTICS:
+        vals = [m["summary"][key] for m in e.members if m["summary"][key] is not None]
+        st = e.statistics[key]
+        assert st["n"] == len(vals)
+        if vals:
+            assert st["median"] == pytest.approx(float(np.median(vals)))
+            assert st["min"] == min(vals) and st["max"] == max(vals)
+    assert e.fractions["hub_reversed"] in (0.0, 1 / 3, 2 / 3, 1.0)
+    # one thread gives the same members
+    serial = run_ensemble(p, members=3, perturbation=1e-6, workers=1)
+    for k in range(3):
+        assert np.array_equal(serial.series["corner_radius"][k], e.series["corner_radius"][k])
+    d = e.to_dict()
+    assert d["inputs"]["members"] == 3 and len(d["series"]["arm_length"]) == 3
+    assert e.to_csv().splitlines()[0].startswith("member,omega_0,status")
+    assert seen and seen[-1] == pytest.approx(1.0) and all(0.0 <= f <= 1.0 for f in seen)
+
+
+@pytest.mark.parametrize(
+    ("kw", "field"),
+    [
+        ({"members": 0}, "members"),
+        ({"members": 65}, "members"),
+        ({"members": 2.5}, "members"),
+        ({"perturbation": 0.0}, "perturbation"),
+        ({"perturbation": float("nan")}, "perturbation"),
+        ({"perturbation": 0.1}, "perturbation"),
+    ],
+)
+def test_ensemble_validation(kw, field):
+    with pytest.raises(InvalidInput) as e:
+        run_ensemble(small(), **kw)
+    assert e.value.field == field
+
+
+def test_ensemble_cancel_stops_every_member():
+    e = run_ensemble(
+        small(simulation={"t_end": 60.0, "samples": 61, "omega_0": 2.0}),
+        members=2,
+        workers=2,
+        cancel=lambda: True,
+    )
+    assert e.status == "cancelled"
+    assert {m["status"] for m in e.members} == {"cancelled"}
+    assert e.fractions["deployed"] is None  # no member ran to t_end
