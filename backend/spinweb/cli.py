@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -165,13 +165,36 @@ def _cmd_grid(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_fe(args: argparse.Namespace) -> int:
-    """``spinweb fe``: the explicit FE model with a progress bar; Ctrl-C stops it cleanly."""
+def _run_with_bar(label: str, fn: Callable[[Any, Any], Any]) -> Any:
+    """``fn(progress, cancel)`` under a progress bar; Ctrl-C sets ``cancel`` and re-raises."""
     import threading
 
+    from spinweb.progress import ProgressBar
+
+    stop = threading.Event()
+    bar = ProgressBar(label)
+    try:
+        return fn(bar.update, stop.is_set)
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        stop.set()
+        raise
+    finally:
+        bar.close()
+
+
+def _write_result(args: argparse.Namespace, result: Any) -> None:
+    """``result.to_dict()`` as JSON to ``-o`` (or stdout), ``result.to_csv()`` to ``--csv``."""
+    from spinweb.schemas.service import dumps
+
+    _write(args.output, dumps(result.to_dict()))
+    if args.csv:
+        _write(args.csv, result.to_csv())
+
+
+def _cmd_fe(args: argparse.Namespace) -> int:
+    """``spinweb fe``: the explicit FE model with a progress bar; Ctrl-C stops it cleanly."""
     from spinweb.core.errors import InvalidInput
     from spinweb.core.fe import FEParams, estimate, run
-    from spinweb.progress import ProgressBar
     from spinweb.schemas.service import dumps
 
     data = _read_json(args.request)
@@ -187,18 +210,8 @@ def _cmd_fe(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.ensemble is not None:
         return _fe_ensemble(args, params)
-    stop = threading.Event()
-    bar = ProgressBar("fe")
-    try:
-        result = run(params, progress=bar.update, cancel=stop.is_set)
-    except KeyboardInterrupt:  # pragma: no cover - interactive
-        stop.set()
-        raise
-    finally:
-        bar.close()
-    _write(args.output, dumps(result.to_dict()))
-    if args.csv:
-        _write(args.csv, result.to_csv())
+    result = _run_with_bar("fe", lambda progress, cancel: run(params, progress, cancel))
+    _write_result(args, result)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     if result.status != "succeeded":
@@ -209,34 +222,24 @@ def _cmd_fe(args: argparse.Namespace) -> int:
 
 def _fe_ensemble(args: argparse.Namespace, params: Any) -> int:
     """``spinweb fe REQ --ensemble N``: the perturbed ensemble, one line per member."""
-    import threading
-
     from spinweb.core.errors import InvalidInput
     from spinweb.core.fe import run_ensemble
-    from spinweb.progress import ProgressBar
-    from spinweb.schemas.service import dumps
 
-    stop = threading.Event()
-    bar = ProgressBar("fe ensemble")
-    try:
-        result = run_ensemble(
+    def go(progress: Any, cancel: Any) -> Any:
+        return run_ensemble(
             params,
             members=args.ensemble,
             perturbation=args.perturbation,
             workers=args.workers,
-            progress=bar.update,
-            cancel=stop.is_set,
+            progress=progress,
+            cancel=cancel,
         )
+
+    try:
+        result = _run_with_bar("fe ensemble", go)
     except InvalidInput as exc:
         raise _InputError([f"{exc.field}: {exc.rule}"]) from None
-    except KeyboardInterrupt:  # pragma: no cover - interactive
-        stop.set()
-        raise
-    finally:
-        bar.close()
-    _write(args.output, dumps(result.to_dict()))
-    if args.csv:
-        _write(args.csv, result.to_csv())
+    _write_result(args, result)
     for m in result.members:
         s = m["summary"]
         taut = s.get("taut_fraction_final")

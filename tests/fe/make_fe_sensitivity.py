@@ -124,22 +124,7 @@ def flicker(res: dict, intervals: int = 3) -> list[tuple[float, float, float, fl
                 t,
             )
             t += pl.dt
-            d = K.diagnostics_jit(
-                st.x,
-                st.v,
-                st.vprev,
-                st.mass,
-                st.flag,
-                st.elem,
-                st.l0,
-                st.kel,
-                st.ez,
-                st.use_ez,
-                st.internal,
-                hub,
-                pl.dt,
-                st.tension,
-            )
+            d = st.diagnostics(hub, pl.dt)
             count += st.tension > 0.0
             if k % 50 == 0:
                 inst.append(d[K.D_TAUT] / d[K.D_COUNTED])

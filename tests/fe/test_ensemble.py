@@ -4,6 +4,8 @@ change results, bad sizes are refused, and a cancel stops every member."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from fe_cases import PI_10
@@ -11,24 +13,13 @@ from fe_cases import PI_10
 from spinweb.core.errors import InvalidInput
 from spinweb.core.fe import run, run_ensemble
 from spinweb.core.fe.ensemble import STATISTICS, member_rates
+from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
 
 def small(**over):
-    p = {
-        "system": {
-            "hub_mass": 100.0,
-            "hub_radius": 2.0,
-            "web_side": 20.0,
-            "web_mass": 2.0,
-            "corner_mass": 0.1,
-            "arms": 4,
-        },
-        "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
-        "simulation": {"t_end": 6.0, "samples": 61, "omega_0": 2.0},
-        "mesh_width": 2.5,
-        "damping": 0.05,
-        "snapshots": 0,
-    }
+    """The API's small FE example (a 20 m web, 8 x 8 cells), 6 s."""
+    p = copy.deepcopy(FE_JOB_EXAMPLE["params"])
+    p.update(simulation={"t_end": 6.0, "samples": 61, "omega_0": 2.0}, snapshots=0)
     p.update(over)
     return p
 

@@ -118,6 +118,26 @@ class _State:
         )
         self.tension = np.zeros(self.elem.shape[0])
 
+    def diagnostics(self, hub: np.ndarray, dt: float) -> np.ndarray:
+        """``diagnostics_jit`` of the current state (energies, L, taut count, ...); fills
+        ``self.tension`` with the element forces."""
+        return K.diagnostics_jit(
+            self.x,
+            self.v,
+            self.vprev,
+            self.mass,
+            self.flag,
+            self.elem,
+            self.l0,
+            self.kel,
+            self.ez,
+            self.use_ez,
+            self.internal,
+            hub,
+            dt,
+            self.tension,
+        )
+
     def kernel_arrays(self) -> tuple[Any, ...]:
         """The state arrays that ``advance_jit`` (and ``advance_numpy``) take first, in order:
         x, v, vprev, mass, inv_mass, flag, elem, l0, kel, ez, use_ez."""
@@ -312,22 +332,7 @@ def run(
 
     def sample(k: int) -> str | None:
         nonlocal E0
-        d = K.diagnostics_jit(
-            st.x,
-            st.v,
-            st.vprev,
-            st.mass,
-            st.flag,
-            st.elem,
-            st.l0,
-            st.kel,
-            st.ez,
-            st.use_ez,
-            st.internal,
-            hub,
-            pl.dt,
-            st.tension,
-        )
+        d = st.diagnostics(hub, pl.dt)
         x, ve, flag = full_state()
         if not (np.isfinite(d).all() and np.isfinite(x).all()):
             return f"instability at t = {t_grid[k]:.6g} s: non-finite node positions or velocities"
