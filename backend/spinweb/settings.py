@@ -26,7 +26,7 @@ variable                   meaning (default)
 ``SPINWEB_HEARTBEAT_INTERVAL`` seconds between a running job's heartbeats (2)
 ``SPINWEB_HEARTBEAT_TIMEOUT`` a running job silent this long [s] is retried or failed (60)
 ``SPINWEB_MAX_RESULT_BYTES`` largest stored job result (268435456); larger: the job fails
-``SPINWEB_JOB_THREADS``      threads of one sizing job (cores / SPINWEB_WORKERS, >= 1)
+``SPINWEB_JOB_THREADS``      threads of a sizing or fe_ensemble job (cores / SPINWEB_WORKERS, >= 1)
 ``SPINWEB_QUEUE_POLL_INTERVAL`` longest wait [s] of an idle worker between queue polls (1)
 =========================  ====================================================================
 
@@ -151,7 +151,8 @@ class Settings(BaseSettings):
     job_threads: int | None = Field(
         None,
         ge=1,
-        description="Threads of one sizing job [-]; unset: cores / SPINWEB_WORKERS, at least 1.",
+        description="Threads of one sizing or fe_ensemble job [-]; unset: cores / SPINWEB_WORKERS, "
+        "at least 1.",
     )
     queue_poll_interval: float = Field(
         1.0,

@@ -65,6 +65,27 @@ def test_submit_answers_202_with_location_and_queued(local):
             ["params", "tolerance"],
             "",
         ),
+        (
+            {"kind": "fe_ensemble", "params": {"fe": fe_params(), "members": 0}},
+            ["params", "members"],
+            "between 1 and 64",
+        ),
+        (
+            {"kind": "fe_ensemble", "params": {"fe": fe_params(), "perturbation": 0.5}},
+            ["params", "perturbation"],
+            "at most",
+        ),
+        (
+            {"kind": "fe_ensemble", "params": {"fe": fe_params(mesh_width=3.0)}},
+            ["params", "fe", "mesh_width"],
+            "even",
+        ),
+        ({"kind": "fe_ensemble", "params": {"members": 2}}, ["params", "fe"], "object"),
+        (
+            {"kind": "fe_ensemble", "params": {"fe": fe_params(), "seed": 1}},
+            ["params", "seed"],
+            "Extra",
+        ),
         ({"kind": "dft", "params": {}}, ["kind"], ""),
         ({"kind": "fe"}, ["params"], ""),
         ({"kind": "fe", "params": fe_params(), "priority": 1}, ["priority"], ""),
@@ -130,7 +151,36 @@ def test_unknown_job_is_404_and_unfinished_result_409(local):
     assert r.status_code == 409 and "queued" in r.json()["detail"]
 
 
+def test_fe_ensemble_size_limit_counts_every_member(local):
+    loc = local.make(max_fe_node_steps=1e6)
+    one = loc.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params(t_end=2)})
+    assert one.status_code == 202  # one member fits
+    body = {"kind": "fe_ensemble", "params": {"fe": fe_params(t_end=2), "members": 16}}
+    r = loc.client.post("/api/v1/jobs", json=body)
+    assert r.status_code == 422
+    (err,) = r.json()["detail"]
+    assert err["loc"] == ["body", "params", "fe"] and err["type"] == "too_large"
+    assert "16 members" in err["msg"] and err["ctx"]["estimate"]["members"] == 16
+
+
 # -- running: the runner, in process ---------------------------------------------------------
+
+
+def test_runner_runs_an_fe_ensemble_to_results(local):
+    jid = local.submit("fe_ensemble", {"fe": fe_params(t_end=4, samples=21), "members": 3})
+    job = local.job(jid)
+    assert job["kind"] == "fe_ensemble" and job["estimate"]["members"] == 3
+    assert local.runner.run(jid) == "succeeded"
+    detail = local.client.get(f"/api/v1/jobs/{jid}").json()
+    assert detail["params"]["perturbation"] == 1e-9  # the default, stored with the job
+    res = local.client.get(f"/api/v1/jobs/{jid}/result").json()
+    assert res["status"] == "succeeded" and len(res["members"]) == 3
+    assert [m["member"] for m in res["members"]] == [0, 1, 2]
+    assert len(res["series"]["taut_fraction"]) == 3 and len(res["series"]["t"]) == 21
+    csv = local.client.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"}).text
+    assert csv.splitlines()[0].startswith("member,omega_0,status") and len(csv.splitlines()) == 4
+    listed = local.client.get("/api/v1/jobs", params={"kind": "fe_ensemble"}).json()
+    assert [j["id"] for j in listed["data"]] == [jid]
 
 
 def test_runner_runs_fe_and_sizing_to_results(local):

@@ -54,7 +54,7 @@ FAILED = "failed"
 CANCELLED = "cancelled"
 STATUSES = (QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED)
 TERMINAL = frozenset({SUCCEEDED, FAILED, CANCELLED})
-KINDS = ("fe", "sizing")
+KINDS = ("fe", "fe_ensemble", "sizing")
 
 
 def utcnow() -> datetime:

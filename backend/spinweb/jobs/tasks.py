@@ -5,11 +5,11 @@ The queue carries one task, ``spinweb.run_job(job_id)``. A worker that receives 
 1. **claims** the job (queued -> running, ``attempts + 1``, a fresh run token); a message for
    a job that is not queued (cancelled, finished, taken) is dropped, so a cancelled queued
    job never starts and a duplicate message never runs a job twice;
-2. runs the core (``spinweb.core.fe.run`` or the sizing search) with ``progress`` and a
-   cooperative ``cancel``; a heartbeat thread writes progress and the heartbeat every
-   ``SPINWEB_HEARTBEAT_INTERVAL`` s and raises the stop flag on a cancel request, on the
-   wall-time limit (``SPINWEB_JOB_TIME_LIMIT``), on worker shutdown, or when the job is no
-   longer its own (the reaper gave it to another worker);
+2. runs the core (``spinweb.core.fe.run``, ``run_ensemble`` or the sizing search) with
+   ``progress`` and a cooperative ``cancel``; a heartbeat thread writes progress and the
+   heartbeat every ``SPINWEB_HEARTBEAT_INTERVAL`` s and raises the stop flag on a cancel
+   request, on the wall-time limit (``SPINWEB_JOB_TIME_LIMIT``), on worker shutdown, or
+   when the job is no longer its own (the reaper gave it to another worker);
 3. stores the result and the final status in one transaction (a result larger than
    ``SPINWEB_MAX_RESULT_BYTES``, or one the database refuses, fails the job with that reason).
 
@@ -73,7 +73,7 @@ def worker_name() -> str:
 
 
 def job_threads(settings: Settings) -> int:
-    """Threads of one sizing job."""
+    """Threads of one sizing or fe_ensemble job."""
     if settings.job_threads:
         return settings.job_threads
     return max(1, (os.cpu_count() or 1) // max(1, settings.workers))
@@ -208,6 +208,8 @@ class Runner:
     def _execute(self, run: _Run) -> _Outcome:
         if run.job.kind == "fe":
             return self._run_fe(run)
+        if run.job.kind == "fe_ensemble":
+            return self._run_fe_ensemble(run)
         if run.job.kind == "sizing":
             return self._run_sizing(run)
         return _Outcome(FAILED, "failed", f"unknown job kind {run.job.kind!r}")
@@ -231,6 +233,31 @@ class Runner:
         # reason, the series computed so far kept as the result (its status says "failed")
         what = "numerical instability" if "instability" in result.message else "run failed"
         return _Outcome(FAILED, f"failed: {what}", result.message, text, table)
+
+    def _run_fe_ensemble(self, run: _Run) -> _Outcome:
+        from spinweb.core import fe
+        from spinweb.schemas.service import dumps
+
+        def progress(fraction: float, message: str) -> None:
+            run.progress = float(fraction)
+            run.message = str(message)
+
+        p = run.job.params
+        result = fe.run_ensemble(
+            p["fe"],
+            members=p["members"],
+            perturbation=p["perturbation"],
+            workers=job_threads(self.settings),
+            progress=progress,
+            cancel=lambda: self._should_stop(run),
+        )
+        text = dumps(result.to_dict())
+        table = result.to_csv()
+        if result.status == "succeeded":
+            return _Outcome(SUCCEEDED, result.message, None, text, table)
+        if result.status == "cancelled":
+            return _Outcome(CANCELLED, result.message, None, text, table)
+        return _Outcome(FAILED, "failed: an ensemble member failed", result.message, text, table)
 
     def _run_sizing(self, run: _Run) -> _Outcome:
         from spinweb.schemas import service

@@ -21,7 +21,7 @@ from .errors import Loc, RequestInvalid, error, from_invalid_input
 from .service import parse
 from .sizing import SIZING_EXAMPLE, SizingRequest
 
-JobKind = Literal["fe", "sizing"]
+JobKind = Literal["fe", "fe_ensemble", "sizing"]
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 FE_JOB_EXAMPLE: dict[str, Any] = {
@@ -52,13 +52,17 @@ class JobCreate(RequestModel):
     """``POST /api/v1/jobs``: what to run."""
 
     kind: JobKind = Field(
-        description="'fe': an FE deployment (design.md §4); 'sizing': a Fig. 14 torque and "
-        "power search over a grid of any size (design.md §3) [-]."
+        description="'fe': an FE deployment (design.md §4); 'fe_ensemble': the same FE "
+        "request run several times with omega_0 perturbed in its ninth digit (the spread of a "
+        "chaotic deployment, docs/fe.md); 'sizing': a Fig. 14 torque and power search over a "
+        "grid of any size (design.md §3) [-]."
     )
     params: dict[str, Any] = Field(
         description="The request of the kind: for 'fe' the FE params (system, control, "
         "simulation, deployment, release_time, mesh_width, cable, damping, ...), for "
-        "'sizing' the body of POST /api/v1/sizing/torque-power. SI units."
+        "'fe_ensemble' {'fe': FE params, 'members': 1-64 (8), 'perturbation': relative step "
+        "of omega_0 between members, at most 1e-3 (1e-9)}, for 'sizing' the body of POST "
+        "/api/v1/sizing/torque-power. SI units."
     )
 
     model_config = ConfigDict(json_schema_extra={"examples": [FE_JOB_EXAMPLE, SIZING_JOB_EXAMPLE]})
@@ -75,7 +79,7 @@ class JobInfo(ResultModel):
     """A job as ``GET /api/v1/jobs/{id}`` shows it (times are ISO 8601 UTC)."""
 
     id: str = Field(description="Job id [-].")
-    kind: JobKind = Field(description="fe or sizing [-].")
+    kind: JobKind = Field(description="fe, fe_ensemble or sizing [-].")
     status: JobStatus = Field(description="queued, running, succeeded, failed or cancelled [-].")
     progress: float = Field(description="Fraction done, 0 to 1 [-].")
     message: str = Field(description="What the job is doing or how it ended [-].")
@@ -90,7 +94,7 @@ class JobInfo(ResultModel):
     worker: str | None = Field(description="host:pid of the worker of the latest attempt [-].")
     estimate: dict[str, Any] | None = Field(
         description="fe: nodes, elements, steps, node_steps, wall_time_estimate [s]; "
-        "sizing: cells [-]."
+        "fe_ensemble: the same for all members together, and members; sizing: cells [-]."
     )
     result_available: bool = Field(description="GET .../result answers 200 [-].")
     result_bytes: int | None = Field(description="Size of the stored result [bytes].")
@@ -127,30 +131,46 @@ def _core_error(exc: InvalidInput, prefix: Loc) -> RequestInvalid:
     return RequestInvalid([error(loc, str(exc.rule))])
 
 
-def check_fe(params: dict[str, Any], max_node_steps: float | None) -> dict[str, Any]:
-    """Validate FE ``params`` and size them; returns :func:`spinweb.core.fe.estimate`."""
+def check_fe(
+    params: dict[str, Any],
+    max_node_steps: float | None,
+    *,
+    prefix: Loc = ("params",),
+    members: int = 1,
+) -> dict[str, Any]:
+    """Validate FE ``params`` and size them; returns :func:`spinweb.core.fe.estimate` (for an
+    ensemble of ``members`` runs: node-steps and wall time of all of them, and ``members``)."""
     from spinweb.core import fe
 
     try:
         p = fe.FEParams.from_dict(params)
         est = fe.estimate(p)
     except InvalidInput as exc:
-        raise _core_error(exc, ("params",)) from None
+        raise _core_error(exc, prefix) from None
     except (ArithmeticError, ValueError, MemoryError) as exc:
         raise RequestInvalid(
-            [error(("params",), f"the FE problem cannot be built ({type(exc).__name__}: {exc})")]
+            [error(prefix, f"the FE problem cannot be built ({type(exc).__name__}: {exc})")]
         ) from None
     est = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in est.items()}
+    what = "the FE problem"
+    if members > 1:
+        est["members"] = members
+        est["node_steps"] *= members
+        est["element_steps"] *= members
+        est["wall_time_estimate"] *= members
+        what = f"the FE ensemble ({members} members)"
     if max_node_steps is not None and est["node_steps"] > max_node_steps:
         raise RequestInvalid(
             [
                 error(
-                    ("params",),
-                    f"the FE problem is too large: {est['nodes']} nodes x {est['steps']} time "
-                    f"steps = {est['node_steps']:.3g} node-steps (about "
+                    prefix,
+                    f"{what} is too large: {est['nodes']} nodes x {est['steps']} time "
+                    f"steps{f' x {members} members' if members > 1 else ''} = "
+                    f"{est['node_steps']:.3g} node-steps (about "
                     f"{est['wall_time_estimate']:.3g} s), more than the limit "
                     f"SPINWEB_MAX_FE_NODE_STEPS = {max_node_steps:.3g}; use a coarser "
-                    "mesh_width, a shorter simulation.t_end or fewer simulation.samples",
+                    "mesh_width, a shorter simulation.t_end or fewer simulation.samples"
+                    f"{' or fewer members' if members > 1 else ''}",
                     "too_large",
                     limit=max_node_steps,
                     estimate=est,
@@ -158,6 +178,35 @@ def check_fe(params: dict[str, Any], max_node_steps: float | None) -> dict[str, 
             ]
         )
     return est
+
+
+ENSEMBLE_KEYS = ("fe", "members", "perturbation")
+
+
+def check_fe_ensemble(
+    params: dict[str, Any], max_node_steps: float | None
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Validate ``fe_ensemble`` params ``{"fe": <fe params>, "members", "perturbation"}``;
+    (params with the defaults filled in, estimate of the whole ensemble)."""
+    from spinweb.core.fe import ensemble
+
+    extra = [k for k in params if k not in ENSEMBLE_KEYS]
+    if extra:
+        raise RequestInvalid(
+            [error(("params", extra[0]), "Extra inputs are not permitted", "extra_forbidden")]
+        )
+    fe_params = params.get("fe")
+    if not isinstance(fe_params, dict):
+        raise RequestInvalid(
+            [error(("params", "fe"), "must be an object: the FE params of every member")]
+        )
+    try:
+        members = ensemble.check_members(params.get("members", ensemble.DEFAULT_MEMBERS))
+        eps = ensemble.check_perturbation(params.get("perturbation", ensemble.DEFAULT_PERTURBATION))
+    except InvalidInput as exc:
+        raise _core_error(exc, ("params",)) from None
+    est = check_fe(fe_params, max_node_steps, prefix=("params", "fe"), members=members)
+    return {"fe": fe_params, "members": members, "perturbation": eps}, est
 
 
 def check_sizing(params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -203,6 +252,10 @@ def check_job(
     """Validate a job's params: (params to store, estimate); :class:`RequestInvalid` else."""
     if kind == "fe":
         return params, check_fe(params, max_fe_node_steps)
+    if kind == "fe_ensemble":
+        return check_fe_ensemble(params, max_fe_node_steps)
     if kind == "sizing":
         return check_sizing(params)
-    raise RequestInvalid([error(("kind",), "Input should be 'fe' or 'sizing'", "literal_error")])
+    raise RequestInvalid(
+        [error(("kind",), "Input should be 'fe', 'fe_ensemble' or 'sizing'", "literal_error")]
+    )

@@ -119,7 +119,7 @@ _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (na
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobCreated,
-    summary="Submit a job (fe or sizing)",
+    summary="Submit a job (fe, fe_ensemble or sizing)",
     responses={
         202: {"description": "Queued; `Location` is the job's URL."},
         **_422,

@@ -48,8 +48,14 @@ FLAGS = ("deployed", "hub_reversed")  # share of members for which the summary f
 SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached_nodes")
 
 
-def _members(value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+def check_members(value: object) -> int:
+    """``members`` validated: an integer in 1 .. ``MAX_MEMBERS``."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value != int(value)
+    ):
         raise InvalidInput("members", "must be an integer")
     n = int(value)
     if not 1 <= n <= MAX_MEMBERS:
@@ -57,7 +63,8 @@ def _members(value: object) -> int:
     return n
 
 
-def _perturbation(value: object) -> float:
+def check_perturbation(value: object) -> float:
+    """``perturbation`` validated: finite, in (0, ``MAX_PERTURBATION``]."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise InvalidInput("perturbation", "must be a finite number")
     eps = float(value)
@@ -156,8 +163,8 @@ def run_ensemble(
     ``cancel()`` stops every member at its next check.
     """
     p = FEParams.coerce(params)
-    n = _members(members)
-    eps = _perturbation(perturbation)
+    n = check_members(members)
+    eps = check_perturbation(perturbation)
     rates = member_rates(p.omega_0, n, eps)
     threads = max(1, min(n, workers if workers is not None else (os.cpu_count() or 1)))
     done = [0.0] * n
