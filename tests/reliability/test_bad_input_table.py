@@ -148,8 +148,11 @@ ROWS: list[Row] = [
     Row("huge body", "body of 2 MiB + 1 byte (`SPINWEB_MAX_BODY_BYTES`)", "/api/v1/budgets",
         413, "request body larger than the limit of 2097152 bytes (SPINWEB_MAX_BODY_BYTES); send less, or run large grids as jobs", raw=json.dumps(BUDGET_EXAMPLE).encode().ljust(2 * 1024 * 1024 + 1)),
     # --- jobs ---
-    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input should be 'fe' or 'sizing'", ["body", "kind"],
+    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input should be 'fe', 'fe_ensemble' or 'sizing'", ["body", "kind"],
         json_body={"kind": "xyz", "params": {}}),
+    Row("jobs", "fe_ensemble with `members = 0`", JOBS, 422, "must be between 1 and 64",
+        ["body", "params", "members"],
+        json_body={"kind": "fe_ensemble", "params": {"fe": FE_JOB_EXAMPLE["params"], "members": 0}}),
     Row("jobs", "fe params with a bad field: `params.mesh_width = 0`", JOBS, 422, "must be greater than 0",
         ["body", "params", "mesh_width"],
         json_body=changed(FE_JOB_EXAMPLE, params__mesh_width=0)),
