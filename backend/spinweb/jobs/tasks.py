@@ -95,6 +95,11 @@ class _Run:
         if self.reason is None:
             self.reason = reason
 
+    def report(self, fraction: float, message: str) -> None:
+        """The core's ``progress(fraction, message)``; the heartbeat writes it."""
+        self.progress = float(fraction)
+        self.message = str(message)
+
 
 @dataclass
 class _Outcome:
@@ -103,6 +108,20 @@ class _Outcome:
     error: str | None = None
     result_json: str | None = None
     result_csv: str | None = None
+
+
+def _fe_outcome(result: Any, failed: str) -> _Outcome:
+    """An FE run's or ensemble's outcome, its result (JSON, CSV) kept whatever the status;
+    ``failed`` is the job message when it failed (the core's message is the error)."""
+    from spinweb.schemas.service import dumps
+
+    text = dumps(result.to_dict())
+    table = result.to_csv()
+    if result.status == "succeeded":
+        return _Outcome(SUCCEEDED, result.message, None, text, table)
+    if result.status == "cancelled":
+        return _Outcome(CANCELLED, result.message, None, text, table)
+    return _Outcome(FAILED, failed, result.message, text, table)
 
 
 class Runner:
@@ -216,31 +235,15 @@ class Runner:
 
     def _run_fe(self, run: _Run) -> _Outcome:
         from spinweb.core import fe
-        from spinweb.schemas.service import dumps
 
-        def progress(fraction: float, message: str) -> None:
-            run.progress = float(fraction)
-            run.message = str(message)
-
-        result = fe.run(run.job.params, progress=progress, cancel=lambda: self._should_stop(run))
-        text = dumps(result.to_dict())
-        table = result.to_csv()
-        if result.status == "succeeded":
-            return _Outcome(SUCCEEDED, result.message, None, text, table)
-        if result.status == "cancelled":
-            return _Outcome(CANCELLED, result.message, None, text, table)
+        result = fe.run(run.job.params, progress=run.report, cancel=lambda: self._should_stop(run))
         # unstable or diverging (non-finite values, energy blow-up): failed with the core's
         # reason, the series computed so far kept as the result (its status says "failed")
         what = "numerical instability" if "instability" in result.message else "run failed"
-        return _Outcome(FAILED, f"failed: {what}", result.message, text, table)
+        return _fe_outcome(result, f"failed: {what}")
 
     def _run_fe_ensemble(self, run: _Run) -> _Outcome:
         from spinweb.core import fe
-        from spinweb.schemas.service import dumps
-
-        def progress(fraction: float, message: str) -> None:
-            run.progress = float(fraction)
-            run.message = str(message)
 
         p = run.job.params
         result = fe.run_ensemble(
@@ -248,16 +251,10 @@ class Runner:
             members=p["members"],
             perturbation=p["perturbation"],
             workers=job_threads(self.settings),
-            progress=progress,
+            progress=run.report,
             cancel=lambda: self._should_stop(run),
         )
-        text = dumps(result.to_dict())
-        table = result.to_csv()
-        if result.status == "succeeded":
-            return _Outcome(SUCCEEDED, result.message, None, text, table)
-        if result.status == "cancelled":
-            return _Outcome(CANCELLED, result.message, None, text, table)
-        return _Outcome(FAILED, "failed: an ensemble member failed", result.message, text, table)
+        return _fe_outcome(result, "failed: an ensemble member failed")
 
     def _run_sizing(self, run: _Run) -> _Outcome:
         from spinweb.schemas import service
