@@ -97,3 +97,25 @@ def test_mesh_refinement_converges():
         d_mid = np.abs(out[2.5][key] - out[1.25][key]).max() / scale
         assert d_mid < d_coarse, (key, d_mid, d_coarse)
         assert d_mid < 0.05, (key, d_mid)
+
+
+def test_one_step_sizing_numbers_are_robust_across_an_ensemble():
+    """The numbers a mission is sized with (torque, power, energy, the hub's dip, the time
+    the arms are out) barely move between members perturbed in omega_0's ninth digit, while
+    the late tension state does not settle (docs/fe.md, "Ensembles"). 100 s, 4 members."""
+    import json
+
+    from spinweb.core.fe import run_ensemble
+
+    p = json.loads((EXAMPLES / "fe_one_step_droop.json").read_text())
+    p.update(mass_damping=0.02, snapshots=0)
+    p["simulation"].update(t_end=100.0, samples=334)
+    e = run_ensemble(p, members=4, workers=2)
+    assert e.status == "succeeded", e.message
+    st = e.statistics
+    for key in ("t_deployed", "torque_peak", "power_hub_peak", "energy_hub"):
+        assert st[key]["n"] == 4
+        spread = (st[key]["max"] - st[key]["min"]) / abs(st[key]["median"])
+        assert spread < 0.05, (key, st[key])
+    assert st["omega_hub_min"]["max"] - st["omega_hub_min"]["min"] < 0.01
+    assert e.fractions["hub_reversed"] == 1.0  # every member: the brief reversal of docs/fe.md
