@@ -10,7 +10,8 @@ about 45 s of one core; results are cached in tests/artifacts/fe_sensitivity (de
 recompute). Writes docs/img/fe_sensitivity.png and prints the tables quoted in docs/fe.md.
 Also measures, for each damping level, how the cables' tension flickers: the run's final
 state is continued for three output intervals step by step, counting per cable the share of
-steps it is taut.
+steps it is taut; and relaxes the undamped example's final state (no torque, strong mass
+damping) to see how taut the spinning web is near its equilibrium.
 """
 
 from __future__ import annotations
@@ -134,6 +135,45 @@ def flicker(res: dict, intervals: int = 3) -> list[tuple[float, float, float, fl
     return out
 
 
+def relax(res: dict, seconds: float = 100.0, c: float = 0.1) -> list[tuple[float, float]]:
+    """The run's final state continued with no torque and strong mass damping ``c``: the
+    taut fraction of the spinning web near its equilibrium, every 10 s."""
+    fs_omega = float(res["final_state"]["omega"])
+    p = dict(res["params"])
+    p["control"] = {"law": "none"}
+    p["mass_damping"] = c
+    p["simulation"] = {"t_end": seconds, "samples": int(seconds / 10) + 1, "omega_0": fs_omega}
+    pl = plan(p)
+    m = pl.model
+    fs = res["final_state"]
+    st = _State(m, fs["x"], fs["v"], fs["flag"])
+    st.vprev[:] = st.v
+    hub = np.zeros(K.H_SIZE)
+    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = fs["omega"]
+    hub[K.H_THETA] = fs["theta"]
+    hub[K.H_J] = m.hub_inertia
+    ctrl = pl.params.control.pack()
+    beta = 2.0 * pl.params.damping / m.omega_max() if pl.params.damping > 0 else 0.0
+    out = []
+    for k in range(pl.params.samples - 1):
+        K.advance_jit(
+            *st.kernel_arrays(),
+            beta,
+            st.force,
+            hub,
+            ctrl,
+            pl.dt,
+            pl.substeps,
+            m.hub_radius,
+            pl.params.hold_factor,
+            c,
+            k * pl.substeps * pl.dt,
+        )
+        d = st.diagnostics(hub, pl.dt)
+        out.append(((k + 1) * pl.substeps * pl.dt, float(d[K.D_TAUT] / d[K.D_COUNTED])))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--workers", type=int, default=2)
@@ -167,6 +207,9 @@ def main() -> None:
     for c in MASS_DAMPING:
         for w in flicker(res[(c, "example")]):
             print(f"  c = {c:g}: {w[0]:.2f} {w[1]:.2f} {w[2]:.2f}-{w[3]:.2f}")
+
+    print("\nthe example's state at 300 s relaxed (no torque, mass damping 0.1 1/s):")
+    print("  " + ", ".join(f"{t:.0f} s: {f:.3f}" for t, f in relax(res[(0.0, "example")])))
 
     cols = 3
     rows = -(-(len(MASS_DAMPING) + 1) // cols)
