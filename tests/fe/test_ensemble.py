@@ -73,6 +73,9 @@ def test_ensemble_members_statistics_and_threads():
         ({"members": float("inf")}, "members"),
         ({"members": float("nan")}, "members"),
         ({"members": "8"}, "members"),
+        ({"members": 10**400}, "members"),
+        ({"perturbation": 10**400}, "perturbation"),
+        ({"perturbation": -(10**400)}, "perturbation"),
         ({"perturbation": 0.0}, "perturbation"),
         ({"perturbation": float("nan")}, "perturbation"),
         ({"perturbation": 0.1}, "perturbation"),
@@ -94,3 +97,47 @@ def test_ensemble_cancel_stops_every_member():
     assert e.status == "cancelled"
     assert {m["status"] for m in e.members} == {"cancelled"}
     assert e.fractions["deployed"] is None  # no member ran to t_end
+
+
+def test_ensemble_member_exception_stops_the_others(monkeypatch):
+    """A member that raises stops the members still running (they see the cancel) instead of
+    letting them run to t_end before the error comes out."""
+    import spinweb.core.fe.ensemble as E
+
+    seen: list[str] = []
+    real_run = E.run
+
+    def flaky(p, progress=None, cancel=None):
+        if p.omega_0 != 2.0:  # members 1 and 2
+            raise RuntimeError("boom")
+        r = real_run(p, progress=progress, cancel=cancel)
+        seen.append(r.status)
+        return r
+
+    monkeypatch.setattr(E, "run", flaky)
+    long = small(simulation={"t_end": 120.0, "samples": 61, "omega_0": 2.0})
+    with pytest.raises(RuntimeError, match="boom"):
+        run_ensemble(long, members=3, perturbation=1e-6, workers=3)
+    assert seen == ["cancelled"]
+
+
+def test_two_step_attached_nodes_count_the_full_model():
+    """While the web is held the model is reduced; attached_nodes still counts full-model
+    nodes, so the release is not a jump that reads as web wound back."""
+    from spinweb.core.fe import FEParams, build_model
+
+    p = small(
+        deployment="two_step",
+        release_time=3.0,
+        control={"law": "none"},
+        simulation={"t_end": 6.0, "samples": 61, "omega_0": 2.0},
+    )
+    r = run(p)
+    assert r.status == "succeeded", r.message
+    a = r.series["attached_nodes"]
+    model = build_model(FEParams.from_dict(p))
+    assert a[0] == np.count_nonzero(model.flag)  # folded: all but the free corners
+    t = r.series["t"]
+    rise = np.diff(a[(t > 2.5) & (t < 3.5)]).max()  # the release: nodes leave, none jump on
+    assert rise <= 4, a
+    assert r.summary["nodes_wound_back"] <= 4

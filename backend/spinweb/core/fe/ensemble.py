@@ -16,7 +16,7 @@ import math
 import os
 import threading
 from collections.abc import Mapping
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -50,13 +50,12 @@ SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached
 
 def check_members(value: object) -> int:
     """``members`` validated: an integer in 1 .. ``MAX_MEMBERS``."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value != int(value)
-    ):
+    if isinstance(value, bool) or not isinstance(value, int | float):
         raise InvalidInput("members", "must be an integer")
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        raise InvalidInput("members", "must be an integer")
+    if not 1 <= value <= MAX_MEMBERS:  # exact for ints of any size
+        raise InvalidInput("members", f"must be between 1 and {MAX_MEMBERS}")
     n = int(value)
     if not 1 <= n <= MAX_MEMBERS:
         raise InvalidInput("members", f"must be between 1 and {MAX_MEMBERS}")
@@ -65,8 +64,13 @@ def check_members(value: object) -> int:
 
 def check_perturbation(value: object) -> float:
     """``perturbation`` validated: finite, in (0, ``MAX_PERTURBATION``]."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, int | float):
         raise InvalidInput("perturbation", "must be a finite number")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InvalidInput("perturbation", "must be a finite number")
+    if not 0 < value <= MAX_PERTURBATION:  # ints of any size compare exactly
+        rule = f"must be greater than 0 and at most {MAX_PERTURBATION:g}"
+        raise InvalidInput("perturbation", rule)
     eps = float(value)
     if not 0.0 < eps <= MAX_PERTURBATION:
         rule = f"must be greater than 0 and at most {MAX_PERTURBATION:g}"
@@ -180,16 +184,30 @@ def run_ensemble(
         def report(fraction: float, message: str) -> None:
             if progress is None:
                 return
-            with lock:
+            with lock:  # reported under the lock, so the total never steps back
                 done[k] = fraction
                 total = sum(done) / n
                 finished = sum(1 for f in done if f >= 1.0)
-            progress(total, f"{finished} of {n} members done; member {k}: {message}")
+                progress(total, f"{finished} of {n} members done; member {k}: {message}")
 
-        return run(replace(p, omega_0=rates[k]), progress=report, cancel=is_cancelled)
+        # no snapshots: the ensemble keeps summaries and series only (memory of n members)
+        member = replace(p, omega_0=rates[k], snapshots=0)
+        return run(member, progress=report, cancel=is_cancelled)
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        results = list(pool.map(one, range(n)))
+        futures = [pool.submit(one, k) for k in range(n)]
+        try:
+            finished_first, _ = wait(futures, return_when=FIRST_EXCEPTION)
+            for f in finished_first:
+                exc = f.exception()
+                if exc is not None:
+                    raise exc
+            results = [f.result() for f in futures]
+        except BaseException:
+            # Ctrl-C or a member's exception: stop the running members (and those not yet
+            # started) before the pool's exit waits for them
+            stopped.set()
+            raise
 
     out_members: list[dict[str, Any]] = []
     for k, r in enumerate(results):

@@ -364,7 +364,7 @@ def run(
         S["taut_fraction"][k] = d[K.D_TAUT] / max(d[K.D_COUNTED], 1.0)
         S["corner_radius"][k] = rc
         S["hub_angle"][k] = hub[K.H_THETA]
-        S["attached_nodes"][k] = d[K.D_ATTACHED]
+        S["attached_nodes"][k] = np.count_nonzero(flag)  # full-model nodes, held or not
         if k in snap_set:
             snap_times.append(float(t_grid[k]))
             snap_pos.append(x.astype(np.float32))
