@@ -89,47 +89,61 @@ def one(c: float, name: str) -> dict:
     return out
 
 
+class Continuation:
+    """A run's final state, continued with the kernel (``params``: the run's, or changed)."""
+
+    def __init__(self, res: dict, params: dict) -> None:
+        self.pl = plan(params)
+        self.p = self.pl.params
+        m = self.pl.model
+        fs = res["final_state"]
+        self.st = _State(m, fs["x"], fs["v"], fs["flag"])
+        self.st.vprev[:] = self.st.v
+        self.hub = np.zeros(K.H_SIZE)
+        self.hub[K.H_OMEGA] = self.hub[K.H_OMEGA_PREV] = fs["omega"]
+        self.hub[K.H_THETA] = fs["theta"]
+        self.hub[K.H_J] = m.hub_inertia
+        self.ctrl = self.p.control.pack()
+        self.beta = 2.0 * self.p.damping / m.omega_max() if self.p.damping > 0 else 0.0
+        self.t = 0.0
+
+    def advance(self, steps: int) -> np.ndarray:
+        """``steps`` steps; the diagnostics after them (``st.tension`` filled)."""
+        st = self.st
+        K.advance_jit(
+            *st.kernel_arrays(),
+            self.beta,
+            st.force,
+            self.hub,
+            self.ctrl,
+            self.pl.dt,
+            steps,
+            self.pl.model.hub_radius,
+            self.p.hold_factor,
+            self.p.mass_damping,
+            self.t,
+        )
+        self.t += steps * self.pl.dt
+        return st.diagnostics(self.hub, self.pl.dt)
+
+
 def flicker(res: dict, intervals: int = 3) -> list[tuple[float, float, float, float]]:
     """Continue the final state step by step; per output interval: (share of cables taut for
     every step, share taut for at least half of the steps, least and largest instantaneous
     taut fraction)."""
-    pl = plan(res["params"])
-    m = pl.model
-    fs = res["final_state"]
-    st = _State(m, fs["x"], fs["v"], fs["flag"])
-    st.vprev[:] = st.v
-    hub = np.zeros(K.H_SIZE)
-    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = fs["omega"]
-    hub[K.H_THETA] = fs["theta"]
-    hub[K.H_J] = m.hub_inertia
-    p = pl.params
-    ctrl = p.control.pack()
-    beta = 2.0 * p.damping / m.omega_max() if p.damping > 0 else 0.0
-    t = p.t_end
+    run_ = Continuation(res, res["params"])
+    run_.t = run_.p.t_end
+    n = run_.pl.substeps
     out = []
     for _ in range(intervals):
-        count = np.zeros(st.elem.shape[0])
+        count = np.zeros(run_.st.elem.shape[0])
         inst = []
-        for k in range(pl.substeps):
-            K.advance_jit(
-                *st.kernel_arrays(),
-                beta,
-                st.force,
-                hub,
-                ctrl,
-                pl.dt,
-                1,
-                m.hub_radius,
-                p.hold_factor,
-                p.mass_damping,
-                t,
-            )
-            t += pl.dt
-            d = st.diagnostics(hub, pl.dt)
-            count += st.tension > 0.0
+        for k in range(n):
+            d = run_.advance(1)
+            count += run_.st.tension > 0.0
             if k % 50 == 0:
                 inst.append(d[K.D_TAUT] / d[K.D_COUNTED])
-        share = count / pl.substeps
+        share = count / n
         always, most = float((share == 1.0).mean()), float((share >= 0.5).mean())
         out.append((always, most, min(inst), max(inst)))
     return out
@@ -138,39 +152,16 @@ def flicker(res: dict, intervals: int = 3) -> list[tuple[float, float, float, fl
 def relax(res: dict, seconds: float = 100.0, c: float = 0.1) -> list[tuple[float, float]]:
     """The run's final state continued with no torque and strong mass damping ``c``: the
     taut fraction of the spinning web near its equilibrium, every 10 s."""
-    fs_omega = float(res["final_state"]["omega"])
     p = dict(res["params"])
     p["control"] = {"law": "none"}
     p["mass_damping"] = c
-    p["simulation"] = {"t_end": seconds, "samples": int(seconds / 10) + 1, "omega_0": fs_omega}
-    pl = plan(p)
-    m = pl.model
-    fs = res["final_state"]
-    st = _State(m, fs["x"], fs["v"], fs["flag"])
-    st.vprev[:] = st.v
-    hub = np.zeros(K.H_SIZE)
-    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = fs["omega"]
-    hub[K.H_THETA] = fs["theta"]
-    hub[K.H_J] = m.hub_inertia
-    ctrl = pl.params.control.pack()
-    beta = 2.0 * pl.params.damping / m.omega_max() if pl.params.damping > 0 else 0.0
+    omega = float(res["final_state"]["omega"])
+    p["simulation"] = {"t_end": seconds, "samples": int(seconds / 10) + 1, "omega_0": omega}
+    run_ = Continuation(res, p)
     out = []
-    for k in range(pl.params.samples - 1):
-        K.advance_jit(
-            *st.kernel_arrays(),
-            beta,
-            st.force,
-            hub,
-            ctrl,
-            pl.dt,
-            pl.substeps,
-            m.hub_radius,
-            pl.params.hold_factor,
-            c,
-            k * pl.substeps * pl.dt,
-        )
-        d = st.diagnostics(hub, pl.dt)
-        out.append(((k + 1) * pl.substeps * pl.dt, float(d[K.D_TAUT] / d[K.D_COUNTED])))
+    for _ in range(run_.p.samples - 1):
+        d = run_.advance(run_.pl.substeps)
+        out.append((run_.t, float(d[K.D_TAUT] / d[K.D_COUNTED])))
     return out
 
 
