@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from . import analytical_kernels as K
+from ._json import json_list, json_scalar
 from .control import Control
 from .errors import InvalidInput, finite, positive
 from .system import System
@@ -118,8 +119,8 @@ class AnalyticalResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the series as lists (non-finite values as None)."""
-        out: dict[str, Any] = {name: _json_list(v) for name, v in self.series.items()}
-        out["summary"] = {k: _json_scalar(v) for k, v in self.summary.items()}
+        out: dict[str, Any] = {name: json_list(v) for name, v in self.series.items()}
+        out["summary"] = {k: json_scalar(v) for k, v in self.summary.items()}
         out["warnings"] = list(self.warnings)
         out["status"] = self.status
         out["success"] = self.success
@@ -137,22 +138,6 @@ class AnalyticalResult:
             buf.write(",".join("" if not math.isfinite(v) else repr(float(v)) for v in rowv))
             buf.write("\n")
         return buf.getvalue()
-
-
-def _json_scalar(v: Any) -> Any:
-    if isinstance(v, bool | np.bool_):
-        return bool(v)
-    if isinstance(v, int | np.integer):
-        return int(v)
-    if isinstance(v, float | np.floating):
-        return float(v) if math.isfinite(float(v)) else None
-    return v
-
-
-def _json_list(a: np.ndarray) -> list[float | None]:
-    arr = np.asarray(a, dtype=float)
-    mask = np.isfinite(arr)
-    return [float(x) if ok else None for x, ok in zip(arr.tolist(), mask.tolist(), strict=True)]
 
 
 def pack_system(

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .._json import json_list
 from ..errors import InvalidInput
 from .params import FEParams
 from .results import FEResult
@@ -109,12 +110,9 @@ class EnsembleResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (non-finite numbers as ``None``)."""
 
-        def clean(a: np.ndarray) -> list[Any]:
-            return [[None if not math.isfinite(x) else float(x) for x in row] for row in a]
-
-        series: dict[str, Any] = {"t": [float(x) for x in self.series["t"]]}
+        series: dict[str, Any] = {"t": json_list(self.series["t"])}
         for k in SERIES:
-            series[k] = clean(self.series[k])
+            series[k] = [json_list(row) for row in self.series[k]]
         return {
             "status": self.status,
             "message": self.message,

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from .._json import json_list, json_scalar
+
 #: Output series, in column order, with their units.
 SERIES_UNITS: dict[str, str] = {
     "t": "s",
@@ -31,26 +33,6 @@ SERIES_UNITS: dict[str, str] = {
 }
 
 STATUSES = ("succeeded", "failed", "cancelled")
-
-
-def _scalar(v: Any) -> Any:
-    if isinstance(v, bool | np.bool_):
-        return bool(v)
-    if isinstance(v, int | np.integer):
-        return int(v)
-    if isinstance(v, float | np.floating):
-        return float(v) if math.isfinite(float(v)) else None
-    if isinstance(v, dict):
-        return {k: _scalar(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_scalar(x) for x in v]
-    return v
-
-
-def _float_list(a: np.ndarray) -> list[float | None]:
-    arr = np.asarray(a, dtype=float)
-    ok = np.isfinite(arr)
-    return [float(x) if g else None for x, g in zip(arr.tolist(), ok.tolist(), strict=True)]
 
 
 @dataclass
@@ -113,18 +95,18 @@ class FEResult:
             "success": self.success,
             "message": self.message,
         }
-        out.update({name: _float_list(v) for name, v in self.series.items()})
-        out["summary"] = {k: _scalar(v) for k, v in self.summary.items()}
+        out.update({name: json_list(v) for name, v in self.series.items()})
+        out["summary"] = {k: json_scalar(v) for k, v in self.summary.items()}
         out["warnings"] = list(self.warnings)
         out["units"] = {k: u for k, u in SERIES_UNITS.items() if k in self.series}
         if snapshots:
             pos = np.round(self.snapshots.positions.astype(np.float64), 4)
             out["snapshots"] = {
-                "times": _float_list(self.snapshots.times),
+                "times": json_list(self.snapshots.times),
                 "positions": pos.tolist(),
                 "elements": self.elements.astype(int).tolist(),
             }
-        out["inputs"] = _scalar(self.inputs)
+        out["inputs"] = json_scalar(self.inputs)
         return out
 
     def to_csv(self) -> str:

@@ -20,7 +20,7 @@ from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import Model
 from .params import FEParams
-from .results import FEResult, Snapshots
+from .results import SERIES_UNITS, FEResult, Snapshots
 
 Progress = Callable[[float, str], None]
 Cancel = Callable[[], bool]
@@ -286,25 +286,7 @@ def run(
     _half_step_start(st, hub, control, pl.dt, beta)
 
     n = p.samples
-    names = [
-        "t",
-        "arm_length",
-        "alpha",
-        "omega_hub",
-        "omega_corner",
-        "torque",
-        "tension",
-        "power_hub",
-        "energy_hub",
-        "angular_momentum",
-        "kinetic_energy",
-        "strain_energy",
-        "energy_dissipated",
-        "taut_fraction",
-        "corner_radius",
-        "hub_angle",
-        "attached_nodes",
-    ]
+    names = list(SERIES_UNITS)
     S = {k: np.full(n, np.nan) for k in names}
     alpha_arms = np.full(len(full.chains), np.nan)  # each arm's alpha, kept continuous in time
     t_grid = np.linspace(0.0, p.t_end, n)
