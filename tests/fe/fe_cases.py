@@ -5,21 +5,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from spinweb.core.system import paper_system as core_paper_system
+
 PI_10 = math.pi / 10.0
 
 
 def paper_system(**over: Any) -> dict[str, Any]:
-    """The paper's system as a request dict (S = 100 m, r_h = 6.3 m, m_w = 122 kg)."""
-    d: dict[str, Any] = {
-        "hub_mass": 100.0,
-        "hub_radius": 6.3,
-        "web_side": 100.0,
-        "web_mass": 122.0,
-        "corner_mass": 1.0,
-        "arms": 4,
-    }
-    d.update(over)
-    return d
+    """The paper's system (:func:`spinweb.core.system.paper_system`) as a request dict, with
+    ``over`` applied unvalidated (so a test can send a bad value to the FE checks)."""
+    return {**core_paper_system().as_dict(), **over}
 
 
 DROOP = {"law": "droop", "torque_max": 126.0, "omega_max": PI_10}

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import pickle
 import sys
 from pathlib import Path
@@ -30,18 +29,12 @@ from spinweb.core.control import Control  # noqa: E402
 from spinweb.core.fe import FEParams, build_model, run, run_from_file  # noqa: E402
 from spinweb.core.system import System  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fe_cases import DROOP, PI_10, paper_system  # noqa: E402
+
 IMG = ROOT / "docs" / "img"
 CACHE = ROOT / "tests" / "artifacts" / "fe_docs"
-PI_10 = math.pi / 10
-SYS = {
-    "hub_mass": 100.0,
-    "hub_radius": 6.3,
-    "web_side": 100.0,
-    "web_mass": 122.0,
-    "corner_mass": 1.0,
-    "arms": 4,
-}
-DROOP = {"law": "droop", "torque_max": 126.0, "omega_max": PI_10}
+SYS = paper_system()
 
 
 def cached(name, fn):
@@ -104,7 +97,7 @@ def arms_run(web_mass, ctrl, t_end, **over):
 
 def analytical(web_mass, ctrl, t_end, samples, L0, model):
     return simulate(
-        System(**dict(SYS, web_mass=web_mass), arm_model=model),
+        System(**dict(SYS, web_mass=web_mass, arm_model=model)),
         Control(**ctrl),
         t_end,
         omega_0=PI_10,

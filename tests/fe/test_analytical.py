@@ -14,7 +14,7 @@ from spinweb.core.system import System
 
 def _analytical(sysd, ctrl, t_end, samples, L0, model):
     return analytical.simulate(
-        System(**sysd, arm_model=model),
+        System(**{**sysd, "arm_model": model}),
         Control(**ctrl),
         t_end,
         omega_0=PI_10,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import copy
 import glob
 import os
 import signal
@@ -15,6 +16,8 @@ from typing import Any
 
 import httpx
 import pytest
+
+from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
 ROOT = Path(__file__).resolve().parents[2]
 SPINWEB = Path(sys.executable).with_name("spinweb")
@@ -222,22 +225,8 @@ def fe_params(t_end: float = 20.0, samples: int = 101, **over: Any) -> dict[str,
 
     About 9 ms of wall time per simulated second on the reference machine (t_end = 200 s:
     ~2 s)."""
-    p: dict[str, Any] = {
-        "system": {
-            "hub_mass": 100.0,
-            "hub_radius": 2.0,
-            "web_side": 20.0,
-            "web_mass": 2.0,
-            "corner_mass": 0.1,
-            "arms": 4,
-        },
-        "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
-        "simulation": {"t_end": t_end, "samples": samples},
-        "deployment": "one_step",
-        "mesh_width": 2.5,
-        "damping": 0.05,
-        "snapshots": 3,
-    }
+    p: dict[str, Any] = copy.deepcopy(FE_JOB_EXAMPLE["params"])
+    p.update(simulation={"t_end": t_end, "samples": samples}, snapshots=3)
     p.update(over)
     return p
 

@@ -20,10 +20,11 @@ def warm() -> dict[str, float]:
     from spinweb.core.analytical import simulate
     from spinweb.core.control import Control
     from spinweb.core.sizing import torque_power_search
-    from spinweb.core.system import System
+    from spinweb.core.system import paper_system
+    from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
     times: dict[str, float] = {}
-    system = System(hub_mass=100, hub_radius=6.3, web_side=100, web_mass=122, corner_mass=1)
+    system = paper_system()
     t0 = time.perf_counter()
     simulate(system, Control("droop", torque_max=126, omega_max=math.pi / 10), 5.0, samples=11)
     times["analytical"] = time.perf_counter() - t0
@@ -31,23 +32,8 @@ def warm() -> dict[str, float]:
     torque_power_search(system, [math.pi / 10], [6.3], workers=1)
     times["sizing"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    fe.run(
-        {
-            "system": {
-                "hub_mass": 100.0,
-                "hub_radius": 2.0,
-                "web_side": 20.0,
-                "web_mass": 2.0,
-                "corner_mass": 0.1,
-                "arms": 4,
-            },
-            "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
-            "simulation": {"t_end": 0.5, "samples": 6},
-            "mesh_width": 2.5,
-            "damping": 0.05,
-            "snapshots": 2,
-        }
-    )
+    small = FE_JOB_EXAMPLE["params"]  # the API's small FE example, cut to 0.5 s
+    fe.run({**small, "simulation": {"t_end": 0.5, "samples": 6}, "snapshots": 2})
     times["fe"] = time.perf_counter() - t0
     return times
 
