@@ -13,25 +13,14 @@
 
 from __future__ import annotations
 
-import contextlib
-import glob
-import os
-import pwd
-import re
-import shutil
-import signal
 import subprocess
 import sys
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
-from jobs_helpers import Cluster, clean_env, free_port, stop, wait_for
-
-PG_USER_FALLBACK = "spinweb-pg"
-
+from jobs_helpers import Cluster, PostgresServer, RedisServer, clean_env
 
 # -- numba cache --------------------------------------------------------------------------
 
@@ -47,119 +36,21 @@ def warm_kernels() -> None:
 # -- servers ------------------------------------------------------------------------------
 
 
-def _need(binary: str | None, what: str) -> str:
-    if binary is None:
-        pytest.fail(f"{what} not found: run scripts/system-deps-services.sh (make test does)")
-    return binary
-
-
 @pytest.fixture(scope="session")
 def redis_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    exe = _need(shutil.which("redis-server") or _exists("/usr/bin/redis-server"), "redis-server")
-    d = tmp_path_factory.mktemp("redis")
-    port = free_port()
-    proc = subprocess.Popen(
-        [exe, "--port", str(port), "--bind", "127.0.0.1", "--dir", str(d), "--save", "",
-         "--appendonly", "yes", "--protected-mode", "no", "--daemonize", "no"],
-        stdout=open(d / "redis.log", "wb"),
-        stderr=subprocess.STDOUT,
-    )  # fmt: skip
-    url = f"redis://127.0.0.1:{port}/0"
-    import redis
-
-    client = redis.Redis.from_url(url)
-
-    def ping() -> bool:
-        if proc.poll() is not None:
-            pytest.fail(f"redis-server exited: {(d / 'redis.log').read_text()[-2000:]}")
-        try:
-            return bool(client.ping())
-        except redis.RedisError:
-            return False
-
-    wait_for(ping, 20, 0.05, "redis-server")
-    client.close()
-    yield url
-    stop(proc, signal.SIGTERM)
-
-
-def _exists(path: str) -> str | None:
-    return path if os.path.exists(path) else None
-
-
-def _pg_bin() -> Path:
-    def version(p: str) -> tuple[int, ...]:
-        m = re.search(r"/postgresql/(\d+)(?:\.(\d+))?/", p)
-        return tuple(int(x) for x in m.groups() if x) if m else (0,)
-
-    found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=version)
-    if found:
-        return Path(found[-1]).parent
-    initdb = _need(shutil.which("initdb"), "PostgreSQL (initdb)")
-    return Path(os.path.realpath(initdb)).parent
-
-
-def _pg_account() -> pwd.struct_passwd | None:
-    """None when not root; else the user to run PostgreSQL as (it refuses root)."""
-    if os.geteuid() != 0:
-        return None
-    for name in ("postgres", PG_USER_FALLBACK):
-        with contextlib.suppress(KeyError):
-            return pwd.getpwnam(name)
-    subprocess.run(
-        ["useradd", "--system", "--no-create-home", "--shell", "/usr/sbin/nologin",
-         PG_USER_FALLBACK],
-        check=True,
-    )  # fmt: skip
-    return pwd.getpwnam(PG_USER_FALLBACK)
+    server = RedisServer(tmp_path_factory.mktemp("redis"))
+    server.start()
+    yield server.url
+    server.stop()
 
 
 @pytest.fixture(scope="session")
 def postgres_url() -> Iterator[str]:
-    pg = _pg_bin()
-    account = _pg_account()
-    base = Path(tempfile.mkdtemp(prefix="spinweb-pg-"))
-    data = base / "data"
-    as_user: dict[str, Any] = {"cwd": str(base)}
-    if account is not None:
-        os.chown(base, account.pw_uid, account.pw_gid)
-        as_user.update(user=account.pw_uid, group=account.pw_gid, extra_groups=[])
-    port = free_port()
-    env = clean_env(LC_ALL="C.UTF-8", LANG="C.UTF-8")
-    run = {"env": env, "check": True, "capture_output": True, "timeout": 120, **as_user}
+    server = PostgresServer()
     try:
-        subprocess.run(
-            [str(pg / "initdb"), "-D", str(data), "-A", "trust", "-U", "spinweb", "-E", "UTF8",
-             "--no-sync"],
-            **run,
-        )  # fmt: skip
-        opts = (
-            f"-c listen_addresses=127.0.0.1 -p {port} -k {base} -c fsync=off "
-            "-c synchronous_commit=off -c full_page_writes=off -c max_connections=200"
-        )
-        subprocess.run(
-            [str(pg / "pg_ctl"), "-D", str(data), "-l", str(base / "pg.log"), "-o", opts, "-w",
-             "-t", "60", "start"],
-            **run,
-        )  # fmt: skip
-    except subprocess.CalledProcessError as exc:
-        log = (base / "pg.log").read_text() if (base / "pg.log").exists() else ""
-        pytest.fail(f"PostgreSQL did not start: {exc.stderr!r} {exc.stdout!r} {log[-2000:]}")
-    try:
-        subprocess.run(
-            [str(pg / "createdb"), "-h", "127.0.0.1", "-p", str(port), "-U", "spinweb", "spinweb"],
-            **run,
-        )
-        yield f"postgresql://spinweb@127.0.0.1:{port}/spinweb"
+        yield server.url
     finally:
-        subprocess.run(
-            [str(pg / "pg_ctl"), "-D", str(data), "-m", "immediate", "-w", "stop"],
-            env=env,
-            capture_output=True,
-            timeout=60,
-            **as_user,
-        )
-        shutil.rmtree(base, ignore_errors=True)
+        server.close()
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,5 @@
-"""Helpers of the job-queue tests: ports, waiting, processes, the cluster, small problems."""
+"""Helpers of the job-queue tests: ports, waiting, processes, the cluster, small problems,
+and the redis-server and PostgreSQL servers (session and restartable ones alike)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,14 @@ import contextlib
 import copy
 import glob
 import os
+import pwd
+import re
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -304,3 +309,148 @@ def alive(pid: int) -> bool:
     except OSError:
         return False
     return text[text.rfind(")") + 2 :].split()[0] != "Z"
+
+
+# -- servers: redis-server and PostgreSQL on loopback, stopped and started again at will ---
+
+PG_USER_FALLBACK = "spinweb-pg"
+
+
+def _need(binary: str | None, what: str) -> str:
+    if binary is None:
+        pytest.fail(f"{what} not found: run scripts/system-deps-services.sh (make test does)")
+    return binary
+
+
+def _exists(path: str) -> str | None:
+    return path if os.path.exists(path) else None
+
+
+def _pg_bin() -> Path:
+    def version(p: str) -> tuple[int, ...]:
+        m = re.search(r"/postgresql/(\d+)(?:\.(\d+))?/", p)
+        return tuple(int(x) for x in m.groups() if x) if m else (0,)
+
+    found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=version)
+    if found:
+        return Path(found[-1]).parent
+    initdb = _need(shutil.which("initdb"), "PostgreSQL (initdb)")
+    return Path(os.path.realpath(initdb)).parent
+
+
+def _pg_account() -> pwd.struct_passwd | None:
+    """None when not root; else the user to run PostgreSQL as (it refuses root)."""
+    if os.geteuid() != 0:
+        return None
+    for name in ("postgres", PG_USER_FALLBACK):
+        with contextlib.suppress(KeyError):
+            return pwd.getpwnam(name)
+    subprocess.run(
+        ["useradd", "--system", "--no-create-home", "--shell", "/usr/sbin/nologin",
+         PG_USER_FALLBACK],
+        check=True,
+    )  # fmt: skip
+    return pwd.getpwnam(PG_USER_FALLBACK)
+
+
+class RedisServer:
+    """A ``redis-server`` on loopback with its append-only file in ``dir``; ``stop`` and
+    ``start`` keep the port and the data (like a container restart)."""
+
+    def __init__(self, d: Path) -> None:
+        self.dir = d
+        self.port = free_port()
+        self.url = f"redis://127.0.0.1:{self.port}/0"
+        self.proc: subprocess.Popen | None = None
+        self.exe = _need(
+            shutil.which("redis-server") or _exists("/usr/bin/redis-server"), "redis-server"
+        )
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen(
+            [self.exe, "--port", str(self.port), "--bind", "127.0.0.1", "--dir", str(self.dir),
+             "--save", "", "--appendonly", "yes", "--protected-mode", "no"],
+            stdout=open(self.dir / "redis.log", "ab"), stderr=subprocess.STDOUT,
+        )  # fmt: skip
+        import redis
+
+        client = redis.Redis.from_url(self.url)
+
+        def ping() -> bool:
+            assert self.proc is not None
+            if self.proc.poll() is not None:
+                pytest.fail(f"redis-server exited: {(self.dir / 'redis.log').read_text()[-2000:]}")
+            try:
+                return bool(client.ping())
+            except redis.RedisError:
+                return False
+
+        wait_for(ping, 20, 0.05, "redis-server")
+        client.close()
+
+    def stop(self) -> None:
+        """SIGTERM: redis writes its append-only file and exits (a clean container stop)."""
+        stop(self.proc, signal.SIGTERM, timeout=20)
+
+    def wipe(self) -> None:
+        """Drop the stored data (a stopped server restarted without its volume)."""
+        for f in self.dir.iterdir():
+            if f.name != "redis.log":
+                shutil.rmtree(f) if f.is_dir() else f.unlink()
+
+
+class PostgresServer:
+    """A PostgreSQL cluster in a temp dir; ``stop`` (fast: connections are cut) and
+    ``start`` keep the port and the data."""
+
+    def __init__(self) -> None:
+        self.bin = _pg_bin()
+        account = _pg_account()
+        self.base = Path(tempfile.mkdtemp(prefix="spinweb-pg-"))
+        self.data = self.base / "data"
+        self.as_user: dict[str, Any] = {"cwd": str(self.base)}
+        if account is not None:
+            os.chown(self.base, account.pw_uid, account.pw_gid)
+            self.as_user.update(user=account.pw_uid, group=account.pw_gid, extra_groups=[])
+        self.port = free_port()
+        self.env = clean_env(LC_ALL="C.UTF-8", LANG="C.UTF-8")
+        self.url = f"postgresql://spinweb@127.0.0.1:{self.port}/spinweb"
+        self._run(
+            [str(self.bin / "initdb"), "-D", str(self.data), "-A", "trust", "-U", "spinweb",
+             "-E", "UTF8", "--no-sync"]
+        )  # fmt: skip
+        self.start()
+        self._run(
+            [str(self.bin / "createdb"), "-h", "127.0.0.1", "-p", str(self.port), "-U",
+             "spinweb", "spinweb"]
+        )  # fmt: skip
+
+    def _run(self, cmd: list[str]) -> None:
+        try:
+            subprocess.run(
+                cmd, env=self.env, check=True, capture_output=True, timeout=120, **self.as_user
+            )
+        except subprocess.CalledProcessError as exc:
+            log = self.base / "pg.log"
+            text = log.read_text()[-2000:] if log.exists() else ""
+            pytest.fail(f"{cmd[0]} failed: {exc.stderr!r} {text}")
+
+    def start(self) -> None:
+        opts = (
+            f"-c listen_addresses=127.0.0.1 -p {self.port} -k {self.base} -c fsync=off "
+            "-c synchronous_commit=off -c full_page_writes=off -c max_connections=200"
+        )
+        self._run(
+            [str(self.bin / "pg_ctl"), "-D", str(self.data), "-l", str(self.base / "pg.log"),
+             "-o", opts, "-w", "-t", "60", "start"]
+        )  # fmt: skip
+
+    def stop(self, mode: str = "fast") -> None:
+        self._run([str(self.bin / "pg_ctl"), "-D", str(self.data), "-m", mode, "-w", "stop"])
+
+    def close(self) -> None:
+        subprocess.run(
+            [str(self.bin / "pg_ctl"), "-D", str(self.data), "-m", "immediate", "-w", "stop"],
+            env=self.env, capture_output=True, timeout=60, **self.as_user,
+        )  # fmt: skip
+        shutil.rmtree(self.base, ignore_errors=True)
