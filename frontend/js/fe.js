@@ -76,6 +76,7 @@ export function create(section, { saveURL, params }) {
           { key: 'cable.density', label: 'Cable density', sym: 'ρ<sub>ca</sub>', unit: 'kg/m³', def: '1540' },
           { key: 'damping', label: 'Damping', sym: 'ζ', unit: '–', def: '0.05', help: 'fraction of critical at the top mesh frequency' },
           { key: 'mass_damping', label: 'Mass damping', sym: 'c', unit: '1/s', def: '0', help: 'of the motion relative to the web\'s rigid rotation: damps its slow flapping and shearing' },
+          { key: 'contact_friction', label: 'Hub friction', sym: 'μ', unit: '–', def: '', optional: true, placeholder: 'sticks (paper)', help: 'Coulomb friction of web the hub re-captures; empty: it sticks' },
           { key: 'snapshots', label: '3D snapshots', unit: '–', def: '50', type: 'int' },
         ],
       },

@@ -76,6 +76,7 @@ def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float
             m.hub_radius,
             1.0,
             pl.params.mass_damping,
+            pl.params.friction_coefficient,
             0.0,
         ]
         fn(*args)  # warm-up / compile

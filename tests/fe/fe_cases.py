@@ -17,3 +17,31 @@ def paper_system(**over: Any) -> dict[str, Any]:
 
 
 DROOP = {"law": "droop", "torque_max": 126.0, "omega_max": PI_10}
+
+
+def uncontrolled_arms(**over: Any) -> dict[str, Any]:
+    """Arms-only params, M = 0 from pi/10 for 40 s: they coil off, the hub reverses and winds
+    them back (contact events of every kind)."""
+    return {
+        "system": paper_system(),
+        "control": {"law": "none"},
+        "simulation": {"t_end": 40.0, "samples": 401, "omega_0": PI_10},
+        "deployment": "arms",
+        "snapshots": 0,
+        **over,
+    }
+
+
+def rejected_field(key: str, value: Any) -> str:
+    """The field :class:`~spinweb.core.errors.InvalidInput` names when the FE params get
+    ``key = value`` (fails the test when they are accepted)."""
+    import pytest
+
+    from spinweb.core.errors import InvalidInput
+    from spinweb.core.fe import FEParams
+
+    p = {"system": paper_system(), "control": {"law": "none"}, key: value}
+    p["simulation"] = {"t_end": 1.0, "omega_0": PI_10}
+    with pytest.raises(InvalidInput) as e:
+        FEParams.from_dict(p)
+    return str(e.value.field)

@@ -121,6 +121,7 @@ class Continuation:
             self.pl.model.hub_radius,
             self.p.hold_factor,
             self.p.mass_damping,
+            self.p.friction_coefficient,
             self.t,
         )
         self.t += steps * self.pl.dt

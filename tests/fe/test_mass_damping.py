@@ -7,9 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from fe_cases import PI_10, paper_system
+from fe_cases import PI_10, paper_system, rejected_field, uncontrolled_arms
 
-from spinweb.core.errors import InvalidInput
 from spinweb.core.fe import FREE, FEParams, build_model, run
 from spinweb.core.fe.fold import initial_velocity
 
@@ -18,14 +17,7 @@ def test_mass_damping_keeps_angular_momentum_with_contact_events():
     """M = 0: the arms coil off, the hub reverses, the arms wind back; the damping forces
     have no moment about the axis, so L is kept as exactly as without them, while energy is
     taken out."""
-    p = {
-        "system": paper_system(),
-        "control": {"law": "none"},
-        "simulation": {"t_end": 40.0, "samples": 401, "omega_0": PI_10},
-        "deployment": "arms",
-        "snapshots": 0,
-        "mass_damping": 0.2,
-    }
+    p = uncontrolled_arms(mass_damping=0.2)
     r = run(p)
     L = r.series["angular_momentum"]
     assert r.summary["captures"] > 0 and r.summary["releases"] > 0
@@ -79,11 +71,7 @@ def test_mass_damping_decays_out_of_plane_modes_at_half_its_rate():
 
 @pytest.mark.parametrize("value", [-0.1, 11.0, float("nan"), "x"])
 def test_mass_damping_is_validated(value):
-    p = {"system": paper_system(), "control": {"law": "none"}, "mass_damping": value}
-    p["simulation"] = {"t_end": 1.0, "omega_0": PI_10}
-    with pytest.raises(InvalidInput) as e:
-        FEParams.from_dict(p)
-    assert e.value.field == "mass_damping"
+    assert rejected_field("mass_damping", value) == "mass_damping"
 
 
 def test_wound_back_counts_nodes_attached_after_deployment():

@@ -167,6 +167,7 @@ def test_kernel_matches_numpy_reference(cmass):
             6.3,
             1.0,
             cmass,
+            math.inf,
             0.0,
         )
         fn(*args)

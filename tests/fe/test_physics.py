@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from fe_cases import paper_system
+from fe_cases import paper_system, uncontrolled_arms
 
 from spinweb.core.fe import FREE, TIED, FEParams, Model, build_model, run
 
@@ -115,14 +115,7 @@ def test_axial_vibration_period_of_cable_with_end_mass():
 
 def test_angular_momentum_conserved_with_contact_events():
     """M = 0, undamped, arms coil off, the hub reverses, arms wind back (coil-back)."""
-    p = {
-        "system": paper_system(),
-        "control": {"law": "none"},
-        "simulation": {"t_end": 40.0, "samples": 401, "omega_0": math.pi / 10},
-        "deployment": "arms",
-        "snapshots": 0,
-    }
-    r = run(p)
+    r = run(uncontrolled_arms())
     L = r.series["angular_momentum"]
     assert r.summary["captures"] > 0 and r.summary["releases"] > 0
     assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])

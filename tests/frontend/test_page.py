@@ -156,8 +156,9 @@ def test_fe_job_runs_to_done(page):
         pytest.fail(f"POST /api/v1/jobs answers {status}")
     # a tiny mesh through the URL: 5 m mesh (441 nodes), 120 s, a few seconds of work
     q = "tab=fe&f.mesh_width=5&f.simulation.t_end=120&f.simulation.samples=241&f.snapshots=12"
-    page.goto(f"{page.base}/?{q}")
+    page.goto(f"{page.base}/?{q}&f.contact_friction=0.3")
     assert page.input_value("#f-mesh_width") == "5"
+    assert page.input_value("#f-contact_friction") == "0.3"
     page.click("#f-submit")
     seen: list[float] = []
     texts: set[str] = set()
@@ -193,7 +194,10 @@ def test_fe_job_runs_to_done(page):
     page.dispatch_event("#f-slider", "input")
     assert "(12/12)" in page.inner_text("#f-time")
     assert "succeeded" in page.inner_text("#f-jobs")
-    assert re.search(r"fe\.job=\w+", page.url)
+    job = re.search(r"fe\.job=(\w+)", page.url)
+    assert job
+    _, body = http("GET", f"{page.base}/api/v1/jobs/{job.group(1)}")
+    assert json.loads(body)["params"]["contact_friction"] == 0.3  # the optional field was sent
     page.console.check()
     shoot(page, "fe")
 

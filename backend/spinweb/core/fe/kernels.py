@@ -10,6 +10,10 @@ velocities at half steps ``v^{n-1/2}``):
    it is released when the outward radial cable force exceeds ``(hold - 1) m omega^2 r``
    (``hold = 1``: the hub holds a wound node against its own centrifugal force and lets it go
    as soon as the cables pull it outward; docs/fe.md, "Hold of the coil").
+   With friction (``mu`` finite), a node re-captured after the start is in Coulomb contact:
+   it lifts off when the normal force ``N = -f_r - m w_n^2 r`` turns negative, slides
+   (flag 3) under the friction ``mu N`` against its slip, the reaction going into the hub's
+   torque, and sticks (flag 4, part of the rigid body) when that friction stops the slip.
 3. **Hub.** Hub and attached (tied or in contact) nodes rotate as one rigid body. With
    ``I = sum m r^2`` of the attached nodes, the step solves
    ``J_h w + I sin(w dt) / dt = J_h w_prev + sum m (x^n x v^{n-1/2})_z + dt (M + tau)``
@@ -23,7 +27,8 @@ velocities at half steps ``v^{n-1/2}``):
    Attached nodes: rotated by ``w dt`` (so they stay on the hub surface), ``v`` = chord
    velocity. A free node that ends inside the hub sticks (coil-back): it is put on the
    surface and keeps its angular momentum about the axis, the hub absorbs the rest at the
-   next step (perfectly inelastic).
+   next step (perfectly inelastic); with friction it slides from there. A sliding node is
+   turned about the axis by its tangential impulse (``x x v`` exact), moves freely in z.
 """
 
 from __future__ import annotations
@@ -137,13 +142,16 @@ def advance_jit(
     r_h,
     hold,
     cmass,
+    mu,
     t0,
 ):
     """Advance ``nsteps`` central-difference steps from time ``t0`` (in place).
 
     ``x`` (P, 3) positions at ``t0``; ``v`` velocities at ``t0 - dt/2``; ``vprev`` receives
     the velocities one step before the last; ``force`` (P, 3) must be zero on entry and is
-    zero on exit. Returns the number of steps done (fewer when the hub rate turns non-finite).
+    zero on exit. ``mu`` is the Coulomb friction coefficient of re-captured nodes (``inf``:
+    they stick, the paper's kinematic contact). Returns the number of steps done (fewer when
+    the hub rate turns non-finite).
     """
     P = x.shape[0]
     elem.shape[0]
@@ -164,6 +172,8 @@ def advance_jit(
     torque = hub[H_TORQUE]
     switched = hub[H_SWITCHED]
     damp_free = cmass > 0.0
+    friction = mu < math.inf
+    omp = hub[H_OMEGA_PREV]
     done = 0
     for step in range(nsteps):
         t = t0 + step * dt
@@ -187,6 +197,37 @@ def advance_jit(
                     flag[i] = 0
                     releases += 1.0
                     fl = 0
+            elif fl >= 3:
+                # friction contact of a re-captured node: unilateral normal force, Coulomb slip
+                r = math.sqrt(xi * xi + yi * yi)
+                mi = mass[i]
+                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
+                if fl == 3:
+                    wn = (xi * v[i, 1] - yi * v[i, 0]) / (r * r)
+                else:
+                    wn = om
+                normal = -fr - mi * wn * wn * r
+                if normal < -LIFT_OFF_NOISE:
+                    flag[i] = 0
+                    releases += 1.0
+                    fl = 0
+                elif fl == 3:
+                    normal = max(normal, 0.0)
+                    ft = (xi * force[i, 1] - yi * force[i, 0]) / r
+                    # trial slip at the next half step, the hub's rate extrapolated
+                    st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
+                    sz = v[i, 2] + dt * force[i, 2] / mi
+                    sn = math.sqrt(st * st + sz * sz)
+                    if sn <= mu * normal * dt / mi:
+                        flag[i] = 4  # friction holds it: it sticks, the hub takes its momentum
+                        fl = 4
+                    else:
+                        gt = -mu * normal * st / sn
+                        force[i, 0] -= gt * yi / r
+                        force[i, 1] += gt * xi / r
+                        force[i, 2] -= mu * normal * sz / sn
+                        tau -= r * gt  # the reaction on the hub
+                        continue
             if fl == 0:
                 if damp_free:
                     I_free += mass[i] * (xi * xi + yi * yi)
@@ -268,10 +309,46 @@ def advance_jit(
                     wn = lz / rh2
                     v[i, 0] = -wn * x[i, 1]
                     v[i, 1] = wn * x[i, 0]
-                    v[i, 2] = 0.0
-                    flag[i] = 1
+                    if friction:
+                        flag[i] = 3  # slides on the surface, keeps its axial velocity
+                    else:
+                        v[i, 2] = 0.0
+                        flag[i] = 1
                     captures += 1.0
+            elif flag[i] == 3:
+                # sliding on the surface: the tangential impulse turns it about the axis
+                xo = x[i, 0]
+                yo = x[i, 1]
+                r2 = xo * xo + yo * yo
+                lz = (
+                    xo * v[i, 1]
+                    - yo * v[i, 0]
+                    + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
+                )
+                sa = min(max(lz * dt / r2, -1.0), 1.0)
+                ca = math.sqrt(1.0 - sa * sa)
+                xn = ca * xo - sa * yo
+                yn = sa * xo + ca * yo
+                v[i, 0] = (xn - xo) / dt
+                v[i, 1] = (yn - yo) / dt
+                v[i, 2] += dt * inv_mass[i] * force[i, 2]
+                x[i, 0] = xn
+                x[i, 1] = yn
+                x[i, 2] += dt * v[i, 2]
             else:
+                if flag[i] == 4:
+                    # sticking by friction: slips at the next step if it needs more than mu N
+                    xo = x[i, 0]
+                    yo = x[i, 1]
+                    r = math.sqrt(xo * xo + yo * yo)
+                    mi = mass[i]
+                    fr = (force[i, 0] * xo + force[i, 1] * yo) / r
+                    ft = (xo * force[i, 1] - yo * force[i, 0]) / r
+                    need_t = mi * r * (w - om) / dt - ft
+                    need_z = -force[i, 2]
+                    normal = max(-fr - mi * om2 * r, 0.0)
+                    if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
+                        flag[i] = 3
                 xo = x[i, 0]
                 yo = x[i, 1]
                 xn = c * xo - s * yo
@@ -286,6 +363,7 @@ def advance_jit(
             force[i, 2] = 0.0
         theta += dth
         hub[H_OMEGA_PREV] = om
+        omp = om
         om = w
         done += 1
     hub[H_THETA] = theta

@@ -25,6 +25,8 @@ from numpy.typing import NDArray
 FREE = 0  # node moves freely
 CONTACT = 1  # node on the hub surface, moving with it (kinematic contact), may lift off
 TIED = 2  # node tied to the hub for good (central part of the web, arm roots)
+SLIP = 3  # re-captured node sliding on the hub (friction contact, contact_friction set)
+GRIP = 4  # re-captured node held on the hub by friction (may slip again)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

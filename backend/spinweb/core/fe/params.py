@@ -33,6 +33,7 @@ DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (design.md 
 MAX_ARM_ELEMENTS = 2000
 MAX_CFL = 4.0  # > 1 is unstable; allowed only to exercise the instability check
 MAX_MASS_DAMPING = 10.0  # [1/s]; explicit damping needs c dt << 1 (dt ~ 1e-4 s here)
+MAX_CONTACT_FRICTION = 100.0  # beyond this a Coulomb contact is indistinguishable from sticking
 
 _TOP_KEYS = {
     "system",
@@ -45,6 +46,7 @@ _TOP_KEYS = {
     "cable",
     "damping",
     "mass_damping",
+    "contact_friction",
     "cfl",
     "snapshots",
     "arm_elements",
@@ -123,6 +125,12 @@ class FEParams:
         free nodes' mean rate ``L / I``): damps the web's slow out-of-plane and in-plane
         motion, which stiffness-proportional damping does not reach, without any torque
         about the axis (0 = none, the default; docs/fe.md, "Damping").
+    contact_friction : float or None
+        Coulomb friction coefficient ``mu`` between the hub and a node it re-captures (one
+        that had lifted off, or reaches the hub free): such a node presses on the hub with
+        the physical normal force and slips when the cables need more than ``mu`` times it.
+        ``None`` (the default) keeps the paper's kinematic contact: a captured node sticks
+        (docs/fe.md, "Contact"). The fold's coil is held as before either way.
     cfl : float
         Safety factor on the CFL-stable time step.
     snapshots : int
@@ -155,6 +163,7 @@ class FEParams:
     density: float = DEFAULT_DENSITY
     damping: float = 0.0
     mass_damping: float = 0.0
+    contact_friction: float | None = None
     cfl: float = DEFAULT_CFL
     snapshots: int = DEFAULT_SNAPSHOTS
     arm_elements: int = DEFAULT_ARM_ELEMENTS
@@ -262,6 +271,14 @@ class FEParams:
         mass_damping = non_negative("mass_damping", 0.0 if mass_damping is None else mass_damping)
         if mass_damping > MAX_MASS_DAMPING:
             raise InvalidInput("mass_damping", f"must be at most {MAX_MASS_DAMPING:g} 1/s")
+        friction = p.get("contact_friction")
+        if friction is not None:
+            friction = non_negative("contact_friction", friction)
+            if friction > MAX_CONTACT_FRICTION:
+                raise InvalidInput(
+                    "contact_friction",
+                    f"must be at most {MAX_CONTACT_FRICTION:g} (null for sticking contact)",
+                )
         cfl = positive("cfl", p.get("cfl", DEFAULT_CFL) or DEFAULT_CFL)
         if cfl > MAX_CFL:
             raise InvalidInput("cfl", f"must be at most {MAX_CFL:g}")
@@ -291,6 +308,7 @@ class FEParams:
             density=rho,
             damping=damping,
             mass_damping=mass_damping,
+            contact_friction=friction,
             cfl=cfl,
             snapshots=snapshots,
             arm_elements=arm_elements,
@@ -305,6 +323,11 @@ class FEParams:
     def coerce(cls, params: FEParams | Mapping[str, Any]) -> FEParams:
         """``params`` itself when already validated, else :meth:`from_dict`."""
         return params if isinstance(params, FEParams) else cls.from_dict(params)
+
+    @property
+    def friction_coefficient(self) -> float:
+        """``contact_friction`` for the kernel: ``inf`` for the sticking contact."""
+        return math.inf if self.contact_friction is None else self.contact_friction
 
     def as_dict(self) -> dict[str, Any]:
         """The inputs as a params dict (JSON-ready), the inverse of :meth:`from_dict`."""
@@ -326,6 +349,7 @@ class FEParams:
             "cable": {"youngs_modulus": self.youngs_modulus, "density": self.density},
             "damping": self.damping,
             "mass_damping": self.mass_damping,
+            "contact_friction": self.contact_friction,
             "cfl": self.cfl,
             "snapshots": self.snapshots,
             "arm_elements": self.arm_elements,

@@ -45,9 +45,13 @@ def advance_numpy(
     r_h: float,
     hold: float,
     cmass: float,
+    mu: float,
     t0: float,
 ) -> int:
-    """Numpy twin of :func:`~spinweb.core.fe.kernels.advance_jit` (in place)."""
+    """Numpy twin of :func:`~spinweb.core.fe.kernels.advance_jit` (in place), with the
+    sticking contact only (``mu`` must be ``inf``)."""
+    if mu < math.inf:
+        raise ValueError("the numpy reference models the sticking contact only (mu = inf)")
     a, b = elem[:, 0], elem[:, 1]
     law = int(ctrl[C_LAW])
     om = float(hub[K.H_OMEGA])

@@ -18,7 +18,7 @@ import numpy as np
 from ..control import Control
 from . import kernels as K
 from .fold import build_model, initial_velocity
-from .mesh import Model
+from .mesh import CONTACT, FREE, GRIP, TIED, Model
 from .params import FEParams
 from .results import SERIES_UNITS, FEResult, Snapshots
 
@@ -390,6 +390,7 @@ def run(
                     full.hub_radius,
                     p.hold_factor,
                     p.mass_damping,
+                    p.friction_coefficient,
                     step * pl.dt,
                 )
                 kernel_time += time.perf_counter() - tk
@@ -462,9 +463,9 @@ def _half_step_start(st: _State, hub: np.ndarray, control: Control, dt: float, b
     """Shift the initial velocities to ``t = -dt/2`` (``v - dt/2 a``) so the start is second
     order; the hub rate too, with the rigid body's inertia and the torque at ``t = 0``."""
     K.cable_forces_jit(st.x, st.v, st.elem, st.l0, st.kel, st.ez, st.use_ez, beta, st.force)
-    free = st.flag == 0
+    free = st.flag == FREE
     st.v[free] -= 0.5 * dt * st.force[free] * st.inv_mass[free, None]
-    att = ~free
+    att = np.isin(st.flag, (CONTACT, TIED, GRIP))  # moving with the hub; SLIP keeps its own
     xa = st.x[att]
     J = float(hub[K.H_J] + np.sum(st.mass[att] * (xa[:, 0] ** 2 + xa[:, 1] ** 2)))
     tau = float(np.sum(xa[:, 0] * st.force[att, 1] - xa[:, 1] * st.force[att, 0]))

@@ -1,0 +1,144 @@
+"""Coulomb friction between the hub and re-captured nodes (``contact_friction``): the block
+on a spinning drum in closed form, first order in the time step, angular momentum kept
+through slip and stick, the sticking contact as its limit, validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fe_cases import PI_10, paper_system, rejected_field, uncontrolled_arms
+
+from spinweb.core.fe import TIED, FEParams, Model, reference, run
+from spinweb.core.fe.mesh import SLIP
+
+R_H = 1.0  # [m]
+MASS = 1.0  # [kg] the sliding node
+EA = 1e4  # [N]
+STRAIN = 1e-3  # of the radial cable that presses the node on the hub
+OMEGA_HUB = 2.0  # [rad/s], held by a huge J_h
+MU = 0.2
+
+
+def _drum(mu: float | None, cfl: float = 0.8):
+    """A node of 1 kg at rest on the surface of a hub spinning at 2 rad/s, pulled onto it by
+    a radial cable from a node tied at the axis (tension T = EA strain). The normal force is
+    ``T - m w_n^2 r_h``, so ``m r_h dw_n/dt = mu (T - m w_n^2 r_h)``:
+    ``w_n = a tanh(mu a t)`` with ``a = sqrt(T / (m r_h))``, until ``w_n`` reaches the
+    hub's rate and the node sticks."""
+    l0 = R_H * (1.0 - STRAIN)
+    model = Model(
+        x=np.array([[0.0, 0.0, 0.0], [R_H, 0.0, 0.0]]),
+        mass=np.array([1.0, MASS]),
+        flag=np.array([TIED, SLIP], dtype=np.int8),
+        elements=np.array([[0, 1]], dtype=np.int32),
+        rest_length=np.array([l0]),
+        ea=np.array([EA]),
+        hub_inertia=1e15,
+        hub_radius=R_H,
+        corners=np.array([1]),
+        chains=[np.arange(2)],
+        chain_arm=np.array([0]),
+        chain_root_angle=np.array([0.0]),
+        arm_material=R_H,
+        n_arms=1,
+    )
+    p = {
+        "system": paper_system(hub_radius=R_H, web_side=4.0),
+        "control": {"law": "none"},
+        "simulation": {"t_end": 3.0, "samples": 301, "omega_0": OMEGA_HUB},
+        "deployment": "arms",
+        "snapshots": 0,
+        "cfl": cfl,
+        "contact_friction": mu,
+    }
+    r = run(p, model=model, velocity=np.zeros((2, 3)))
+    assert r.status == "succeeded", r.message
+    tension = EA * (R_H - l0) / l0
+    a = math.sqrt(tension / (MASS * R_H))
+    return r, a
+
+
+def test_block_on_a_spinning_drum_closed_form():
+    r, a = _drum(MU)
+    t = r.series["t"]
+    w = r.series["omega_corner"]
+    assert OMEGA_HUB < a  # the friction can bring it up to the hub's rate
+    exact = np.minimum(a * np.tanh(MU * a * t), OMEGA_HUB)
+    assert np.abs(w - exact).max() <= 0.01 * OMEGA_HUB
+    # it sticks once it has caught up, at the closed-form time, and stays on the surface
+    t_stick = math.atanh(OMEGA_HUB / a) / (MU * a)
+    late = t > t_stick + 0.05
+    assert np.abs(w[late] - OMEGA_HUB).max() <= 1e-3 * OMEGA_HUB
+    early = t < t_stick - 0.05
+    assert w[early].max() < OMEGA_HUB * 0.99
+    assert np.abs(r.series["corner_radius"] - R_H).max() < 1e-12
+
+
+def test_drum_converges_at_first_order_in_the_time_step():
+    """The Coulomb force is discontinuous in the slip, so the scheme is first order there."""
+    errs, steps = [], []
+    for cfl in (0.8, 0.4, 0.2):
+        r, a = _drum(MU, cfl)
+        t = r.series["t"]
+        exact = np.minimum(a * np.tanh(MU * a * t), OMEGA_HUB)
+        errs.append(np.abs(r.series["omega_corner"] - exact).max())
+        steps.append(r.summary["time_step"])
+    order = np.polyfit(np.log(steps), np.log(errs), 1)[0]
+    assert order == pytest.approx(1.0, abs=0.15)
+
+
+def test_without_friction_the_hub_cannot_drag_the_node():
+    r, _ = _drum(0.0)
+    assert np.abs(r.series["omega_corner"]).max() < 1e-9
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3, 3.0])
+def test_angular_momentum_is_kept_through_slip_and_stick(mu):
+    """M = 0: the arms coil off, the hub reverses, the arms wind back onto it and slide; the
+    friction impulse on a node is put into the hub, so L is kept to rounding."""
+    r = run(uncontrolled_arms(damping=0.05, contact_friction=mu))
+    assert r.status == "succeeded", r.message
+    L = r.series["angular_momentum"]
+    assert r.summary["captures"] > 10 and r.summary["releases"] > 10
+    assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])
+    assert r.series["energy_dissipated"][-1] > 0.0  # friction and damping only take energy
+
+
+def test_large_friction_approaches_the_sticking_contact():
+    """The paper's kinematic contact is the limit mu -> inf. Uncontrolled arms, 0-40 s: they
+    coil off, the hub reverses and winds them back; with mu = 100 the arm length and the hub
+    rate follow the sticking contact, with mu = 0.3 the hub cannot drag the wound arms."""
+    p = uncontrolled_arms(damping=0.05)
+    stick = run(p).series
+
+    def gap(mu):
+        s = run({**p, "contact_friction": mu}).series
+        return (
+            np.abs(s["arm_length"] - stick["arm_length"]).max() / 45.0,
+            np.abs(s["omega_hub"] - stick["omega_hub"]).max() / PI_10,
+        )
+
+    d_len, d_om = gap(100.0)
+    assert d_len <= 0.03 and d_om <= 0.05, (d_len, d_om)
+    assert gap(0.3)[0] >= 0.1
+
+
+@pytest.mark.parametrize("value", [-0.1, 101.0, float("nan"), "x", True])
+def test_contact_friction_is_validated(value):
+    assert rejected_field("contact_friction", value) == "contact_friction"
+
+
+def test_default_is_the_sticking_contact():
+    p = {"system": paper_system(), "control": {"law": "none"}}
+    p["simulation"] = {"t_end": 1.0, "omega_0": PI_10}
+    fp = FEParams.from_dict(p)
+    assert fp.contact_friction is None and fp.friction_coefficient == math.inf
+    assert FEParams.from_dict({**p, "contact_friction": None}) == fp
+    assert FEParams.from_dict(fp.as_dict()) == fp
+
+
+def test_numpy_reference_refuses_friction():
+    with pytest.raises(ValueError, match="sticking contact only"):
+        reference.advance_numpy(*([None] * 20), 0.3, 0.0)
