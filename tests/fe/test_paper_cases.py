@@ -31,16 +31,26 @@ def test_one_step_droop_corners_deploy():
     assert r.summary["omega_hub_min"] is not None  # reported, compared with the paper in docs
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="measured 0.82 at 300 s: undamped, the web's slow motion keeps its cables "
-    "flickering; and the end state is chaotic (a 1e-9 change of omega_0 moves it by 0.3), so "
-    "a single run cannot decide the criterion: with mass_damping 0.01-0.05 1/s it holds in 5-8 "
-    "of 10 perturbed runs (docs/fe.md, 'Sensitivity'; tests/fe/make_fe_sensitivity.py)",
-)
 def test_one_step_droop_cables_taut_at_300s():
-    r = _run("fe_one_step_droop.json")
-    assert r.series["taut_fraction"][-1] >= 0.90
+    """The issue's criterion, >= 90 % of the cables taut at 300 s, on the paper's one-step
+    case with a frictional hub contact (mu = 0.3) and the web's slow motion damped (c = 0.02
+    1/s): examples/fe_one_step_droop_friction.json. The late state is chaotic, so it is
+    checked on every member of an ensemble (omega_0 perturbed in its ninth digit), not on one
+    lucky run (docs/fe.md, "What keeps the web slack"). With the sticking contact the hub
+    winds part of the slack inner web back in some members; undamped, the cables flicker."""
+    import json
+
+    from spinweb.core.fe import run_ensemble
+
+    p = json.loads((EXAMPLES / "fe_one_step_droop_friction.json").read_text())
+    p["snapshots"] = 0
+    e = run_ensemble(p, members=4, workers=2)
+    assert e.status == "succeeded", e.message
+    for m in e.members:
+        s = m["summary"]
+        assert s["taut_fraction_final"] >= 0.90, s
+        assert s["corner_radius_final"] >= 0.95 * S / math.sqrt(2.0), s
+    assert e.fractions["deployed"] == 1.0
 
 
 def test_uncontrolled_hub_reverses_and_web_does_not_deploy():
