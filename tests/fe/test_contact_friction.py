@@ -21,7 +21,7 @@ OMEGA_HUB = 2.0  # [rad/s], held by a huge J_h
 MU = 0.2
 
 
-def _drum(mu: float | None, cfl: float = 0.8):
+def _drum(mu: float | None, cfl: float = 0.8, hub_inertia: float = 1e15):
     """A node of 1 kg at rest on the surface of a hub spinning at 2 rad/s, pulled onto it by
     a radial cable from a node tied at the axis (tension T = EA strain). The normal force is
     ``T - m w_n^2 r_h``, so ``m r_h dw_n/dt = mu (T - m w_n^2 r_h)``:
@@ -35,7 +35,7 @@ def _drum(mu: float | None, cfl: float = 0.8):
         elements=np.array([[0, 1]], dtype=np.int32),
         rest_length=np.array([l0]),
         ea=np.array([EA]),
-        hub_inertia=1e15,
+        hub_inertia=hub_inertia,
         hub_radius=R_H,
         corners=np.array([1]),
         chains=[np.arange(2)],
@@ -74,6 +74,22 @@ def test_block_on_a_spinning_drum_closed_form():
     early = t < t_stick - 0.05
     assert w[early].max() < OMEGA_HUB * 0.99
     assert np.abs(r.series["corner_radius"] - R_H).max() < 1e-12
+
+
+def test_friction_clutch_keeps_momentum_and_takes_the_closed_form_energy():
+    """A light hub (J = 2 kg m^2) brings the node up to a common rate by friction alone: with
+    L conserved, w_f = J w_0 / (J + m r_h^2), and the heat is the kinetic energy lost,
+    J w_0^2 / 2 - (J + m r_h^2) w_f^2 / 2."""
+    J = 2.0
+    r, _ = _drum(MU, hub_inertia=J)
+    s = r.series
+    w_f = J * OMEGA_HUB / (J + MASS * R_H**2)
+    assert s["omega_hub"][-1] == pytest.approx(w_f, rel=1e-3)
+    assert s["omega_corner"][-1] == pytest.approx(w_f, rel=1e-3)
+    L = s["angular_momentum"]
+    assert np.abs(L - L[0]).max() <= 1e-12 * abs(L[0])
+    heat = 0.5 * J * OMEGA_HUB**2 - 0.5 * (J + MASS * R_H**2) * w_f**2
+    assert s["energy_dissipated"][-1] == pytest.approx(heat, rel=0.01)
 
 
 def test_drum_converges_at_first_order_in_the_time_step():
