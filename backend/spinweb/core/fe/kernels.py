@@ -174,6 +174,7 @@ def advance_jit(
     damp_free = cmass > 0.0
     friction = mu < math.inf
     omp = hub[H_OMEGA_PREV]
+    I_prev = 0.0  # the rigid body's node inertia at the last step (for the hub's recoil)
     done = 0
     for step in range(nsteps):
         t = t0 + step * dt
@@ -190,6 +191,9 @@ def advance_jit(
             fl = flag[i]
             xi = x[i, 0]
             yi = x[i, 1]
+            if fl >= 3 and not friction:
+                flag[i] = 1  # friction states without friction (a restart): sticking contact
+                fl = 1
             if fl == 1:
                 r = math.sqrt(xi * xi + yi * yi)
                 fr = (force[i, 0] * xi + force[i, 1] * yi) / r
@@ -218,7 +222,8 @@ def advance_jit(
                     st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
                     sz = v[i, 2] + dt * force[i, 2] / mi
                     sn = math.sqrt(st * st + sz * sz)
-                    if sn <= mu * normal * dt / mi:
+                    # slip the friction can take out in a step, the hub's recoil included
+                    if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
                         flag[i] = 4  # friction holds it: it sticks, the hub takes its momentum
                         fl = 4
                     else:
@@ -262,6 +267,8 @@ def advance_jit(
                 if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
                     break
             torque = M0 - cM * w
+        I_prev = I_att
+        alpha_body = (torque + tau) / (J + I_att)  # the body's acceleration by the forces
         wm = 0.5 * (om + w)
         work += torque * wm * dt
         work_abs += abs(torque * wm) * dt
@@ -320,11 +327,9 @@ def advance_jit(
                 xo = x[i, 0]
                 yo = x[i, 1]
                 r2 = xo * xo + yo * yo
-                lz = (
-                    xo * v[i, 1]
-                    - yo * v[i, 0]
-                    + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
-                )
+                lz0 = xo * v[i, 1] - yo * v[i, 0]
+                vz0 = v[i, 2]
+                lz = lz0 + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
                 sa = min(max(lz * dt / r2, -1.0), 1.0)
                 ca = math.sqrt(1.0 - sa * sa)
                 xn = ca * xo - sa * yo
@@ -335,6 +340,10 @@ def advance_jit(
                 x[i, 0] = xn
                 x[i, 1] = yn
                 x[i, 2] += dt * v[i, 2]
+                # slip reversed within the step (the friction, with the hub's recoil, took it
+                # out): the node sticks; the body takes its momentum at the next step
+                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
+                    flag[i] = 4
             else:
                 if flag[i] == 4:
                     # sticking by friction: slips at the next step if it needs more than mu N
@@ -344,7 +353,7 @@ def advance_jit(
                     mi = mass[i]
                     fr = (force[i, 0] * xo + force[i, 1] * yo) / r
                     ft = (xo * force[i, 1] - yo * force[i, 0]) / r
-                    need_t = mi * r * (w - om) / dt - ft
+                    need_t = mi * r * alpha_body - ft
                     need_z = -force[i, 2]
                     normal = max(-fr - mi * om2 * r, 0.0)
                     if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
