@@ -73,8 +73,7 @@ D_TAUT = 3  # elements in tension (internal hub elements left out)
 D_COUNTED = 4  # elements counted for the taut fraction
 D_HUB_TENSION = 5  # sum of tensions of elements from an attached to a free node
 D_OMEGA = 6  # hub rate at x^n (extrapolated from the half steps)
-D_ATTACHED = 7  # attached (tied + contact) nodes
-D_SIZE = 8
+D_SIZE = 7
 
 
 # fast-math without 'nnan'/'ninf': non-finite values must survive to the instability check
@@ -150,8 +149,8 @@ def advance_jit(
     ``x`` (P, 3) positions at ``t0``; ``v`` velocities at ``t0 - dt/2``; ``vprev`` receives
     the velocities one step before the last; ``force`` (P, 3) must be zero on entry and is
     zero on exit. ``mu`` is the Coulomb friction coefficient of re-captured nodes (``inf``:
-    they stick, the paper's kinematic contact). Returns the number of steps done (fewer when
-    the hub rate turns non-finite).
+    they stick, the paper's kinematic contact; the flags 3 and 4 need a finite ``mu``).
+    Returns the number of steps done (fewer when the hub rate turns non-finite).
     """
     P = x.shape[0]
     elem.shape[0]
@@ -191,9 +190,6 @@ def advance_jit(
             fl = flag[i]
             xi = x[i, 0]
             yi = x[i, 1]
-            if fl >= 3 and not friction:
-                flag[i] = 1  # friction states without friction (a restart): sticking contact
-                fl = 1
             if fl == 1:
                 r = math.sqrt(xi * xi + yi * yi)
                 fr = (force[i, 0] * xi + force[i, 1] * yi) / r
@@ -405,14 +401,11 @@ def diagnostics_jit(x, v, vprev, mass, flag, elem, l0, kel, ez, use_ez, internal
     J = hub[H_J]
     ke = 0.5 * J * om * omp
     lz = J * om
-    n_att = 0.0
     for i in range(P):
         ke += (
             0.5 * mass[i] * (v[i, 0] * vprev[i, 0] + v[i, 1] * vprev[i, 1] + v[i, 2] * vprev[i, 2])
         )
         lz += mass[i] * (x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0])
-        if flag[i] != 0:
-            n_att += 1.0
     se = 0.0
     taut = 0.0
     counted = 0.0
@@ -451,5 +444,4 @@ def diagnostics_jit(x, v, vprev, mass, flag, elem, l0, kel, ez, use_ez, internal
     out[D_COUNTED] = counted
     out[D_HUB_TENSION] = hub_t
     out[D_OMEGA] = 1.5 * om - 0.5 * omp
-    out[D_ATTACHED] = n_att
     return out

@@ -18,7 +18,7 @@ import numpy as np
 from ..control import Control
 from . import kernels as K
 from .fold import build_model, initial_velocity
-from .mesh import CONTACT, FREE, GRIP, TIED, Model
+from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
 from .params import FEParams
 from .results import SERIES_UNITS, FEResult, Snapshots
 
@@ -273,6 +273,8 @@ def run(
         st = _State(pl.hold, pl.hold.x, v0[first], pl.hold.flag)
     else:
         st = _State(full, full.x, v0, full.flag)
+    if p.contact_friction is None:
+        st.flag[st.flag >= SLIP] = CONTACT  # friction states (a restart) as sticking contact
     control: Control = p.control
     ctrl = control.pack()
     hub = np.zeros(K.H_SIZE)
