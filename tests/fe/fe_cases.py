@@ -45,3 +45,15 @@ def rejected_field(key: str, value: Any) -> str:
     with pytest.raises(InvalidInput) as e:
         FEParams.from_dict(p)
     return str(e.value.field)
+
+
+def with_changes(request: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """A deep copy of the FE ``request`` with ``changes`` applied, each keyed ``"name"`` (top
+    level) or ``"section.name"`` (e.g. ``"simulation.t_end"``, ``"control.off_time"``)."""
+    import json
+
+    p: dict[str, Any] = json.loads(json.dumps(request))
+    for key, value in changes.items():
+        section, _, name = key.rpartition(".")
+        (p[section] if section else p)[name] = value
+    return p

@@ -28,6 +28,7 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from fe_cases import with_changes  # noqa: E402
 
 from spinweb.core.fe import run_ensemble  # noqa: E402
 
@@ -60,12 +61,7 @@ for _mu in (0.1, 0.3, 1.0):
 
 
 def params(over: dict) -> dict:
-    p = json.loads(json.dumps(BASE))
-    p["snapshots"] = 0
-    for key, value in over.items():
-        section, _, name = key.rpartition(".")
-        (p[section] if section else p)[name] = value
-    return p
+    return with_changes(BASE, {"snapshots": 0, **over})
 
 
 def ensemble(tag: str) -> dict[str, np.ndarray]:
@@ -91,7 +87,7 @@ def at(s: dict[str, np.ndarray], key: str, t: float) -> np.ndarray:
 def main() -> None:
     results = {}
     for tag, (label, _) in VARIANTS.items():
-        results[tag] = s = ensemble(tag)
+        results[tag] = ensemble(tag)
         print(f"  {label}: done", flush=True)
     print()
     print("| variant (4 members) | taut at 300 s | >= 0.9 | nodes on the hub | ω_h,min [rad/s] |")

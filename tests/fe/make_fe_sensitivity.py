@@ -33,6 +33,7 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from fe_cases import with_changes  # noqa: E402
 
 from spinweb.core.fe import kernels as K  # noqa: E402
 from spinweb.core.fe import run  # noqa: E402
@@ -44,30 +45,22 @@ BASE = json.loads((ROOT / "examples" / "fe_one_step_droop.json").read_text())
 MASS_DAMPING = (0.0, 0.01, 0.02, 0.03, 0.05)  # [1/s]
 PERTURBATIONS: dict[str, dict] = {
     "example": {},
-    "samples 801": {"samples": 801},
-    "samples 1201": {"samples": 1201},
+    "samples 801": {"simulation.samples": 801},
+    "samples 1201": {"simulation.samples": 1201},
     "cfl 0.7": {"cfl": 0.7},
     "cfl 0.75": {"cfl": 0.75},
     "ζ 0.02": {"damping": 0.02},
     "ζ 0.03": {"damping": 0.03},
     "ζ 0.07": {"damping": 0.07},
     "ζ 0.1": {"damping": 0.1},
-    "ω_0 (1 + 1e-9)": {"omega_0": math.pi / 10 * (1.0 + 1e-9)},
+    "ω_0 (1 + 1e-9)": {"simulation.omega_0": math.pi / 10 * (1.0 + 1e-9)},
 }
 KEEP = ("t", "taut_fraction", "attached_nodes", "alpha", "corner_radius", "omega_hub")
 TAUT = 0.9
 
 
 def params(c: float, over: dict) -> dict:
-    p = json.loads(json.dumps(BASE))
-    p["snapshots"] = 0
-    p["mass_damping"] = c
-    for k, v in over.items():
-        if k in ("samples", "omega_0"):
-            p["simulation"][k] = v
-        else:
-            p[k] = v
-    return p
+    return with_changes(BASE, {"snapshots": 0, "mass_damping": c, **over})
 
 
 def one(c: float, name: str) -> dict:
