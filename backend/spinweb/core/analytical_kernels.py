@@ -29,18 +29,8 @@ import math
 import numpy as np
 
 from ._numba import njit
-from .control import (
-    C_LAW,
-    C_OFF_TIME,
-    C_OMEGA_MAX,
-    C_RAMP_TIME,
-    C_TORQUE,
-    C_TORQUE_MAX,
-    C_UNTIL_FRACTION,
-    LAW_DROOP,
-    LAW_SCHEDULED,
-    LAW_SPIN_UP,
-)
+from .control import C_LAW, C_UNTIL_FRACTION, LAW_SCHEDULED
+from .control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_jit
 
 # ---- parameter array -----------------------------------------------------------------
 P_RH = 0  # hub radius r_h [m]
@@ -230,28 +220,16 @@ def arm_length_jit(P, mode, s, q):
 
 
 @njit(cache=True, nogil=True)
-def control_jit(t, omega, sched_off, P, C):
-    """(prescribed, M, omega_dot, omega): a torque law's torque, or the prescribed rate.
+def control_jit(t, omega, L, sched_off, P, C):
+    """(prescribed, M, omega_dot, omega): a torque law's torque, or the prescribed rate
+    (:mod:`spinweb.core.control_kernels`, the one definition every solver uses).
 
-    For ``spin_up`` the hub rate is the exact ramp, not the integrated state.
+    For ``spin_up`` the hub rate is the exact ramp from omega_h(0), not the integrated state.
     """
-    law = int(C[C_LAW])
-    if law == LAW_SPIN_UP:
-        ramp = C[C_RAMP_TIME]
-        w0 = P[P_OMEGA0]
-        if t < ramp:
-            rate = (C[C_OMEGA_MAX] - w0) / ramp
-            return True, 0.0, rate, w0 + rate * t
-        return True, 0.0, 0.0, C[C_OMEGA_MAX]
-    if law == LAW_DROOP:
-        if t >= C[C_OFF_TIME]:
-            return False, 0.0, 0.0, omega
-        return False, C[C_TORQUE_MAX] * (1.0 - omega / C[C_OMEGA_MAX]), 0.0, omega
-    if law == LAW_SCHEDULED:
-        if sched_off:
-            return False, 0.0, 0.0, omega
-        return False, C[C_TORQUE], 0.0, omega
-    return False, 0.0, 0.0, omega
+    if prescribes_rate_jit(C):
+        w, wdot = prescribed_rate_jit(C, t, P[P_OMEGA0])
+        return True, 0.0, wdot, w
+    return False, torque_jit(C, t, omega, L, sched_off), 0.0, omega
 
 
 @njit(cache=True, nogil=True)
@@ -352,7 +330,8 @@ def accel_jit(t, y, mode, s, sched_off, P, C, work, acc):
     A = work[3:6, 0:3]
     rhs = work[6, 0:3]
     x = work[7, 0:3]
-    prescribed, M, wdot, omega = control_jit(t, y[0], sched_off, P, C)
+    L = arm_length_jit(P, mode, s, y[1])
+    prescribed, M, wdot, omega = control_jit(t, y[0], L, sched_off, P, C)
     acc[4] = omega
     assemble_jit(mode, s, omega, y[1], y[2], P, rows, rhs)
     # unknown columns: (omega_dot | M, q_ddot, N)
@@ -920,7 +899,7 @@ def integrate_jit(
             h_before = row[O_ANG_MOM]
             y[1] = s * (P[P_H] - P[P_L0]) / P[P_RH]
             y[2] = 0.0
-            prescribed = control_jit(t, y[0], sched_off, P, C)[0]
+            prescribed = prescribes_rate_jit(C)
             if not prescribed:
                 y[0] = h_before / held_inertia_jit(P, P[P_L0])
             mode = HELD

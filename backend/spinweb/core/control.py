@@ -1,7 +1,5 @@
-"""Hub control laws (design.md §2).
+"""Hub control laws (docs/analytical.md, "Control laws").
 
-=============  =========================================  ===================================
-law            parameters                                 torque on the hub
 * ``none`` -- no parameters: M = 0, a free deployment.
 * ``droop`` -- ``torque_max``, ``omega_max``, optional ``off_time``:
   ``M = M_max (1 - omega_h/omega_max)`` (Eq. 7), and 0 after ``off_time``.
@@ -11,7 +9,9 @@ law            parameters                                 torque on the hub
 * ``scheduled`` -- ``torque``, ``until_fraction``: constant torque until L first reaches
   ``until_fraction * H``, then 0 (Hedgepeth's two-step schedule).
 
-The laws are packed into a float array for the compiled integrator (:meth:`Control.pack`).
+The laws are packed into a float array for the compiled kernels (:meth:`Control.pack`); the
+torque and the prescribed rate are computed in one place for every solver,
+:mod:`spinweb.core.control_kernels`.
 """
 
 from __future__ import annotations
@@ -144,33 +144,32 @@ class Control:
         c[C_UNTIL_FRACTION] = self.until_fraction or 1.0
         return c
 
-    def torque_at(self, t: float, omega_h: float, switched_off: bool = False) -> float:
+    def torque_at(
+        self, t: float, omega_h: float, switched_off: bool = False, arm_length: float = 0.0
+    ) -> float:
         """Torque [N m] of a torque law at time ``t`` and hub rate ``omega_h``.
 
-        ``switched_off`` is the state of the ``scheduled`` law (L has reached its fraction).
+        ``switched_off`` is the state of the ``scheduled`` law (L has reached its fraction);
+        ``arm_length`` [m] is L, for laws scheduled on it. Evaluated by the compiled
+        :func:`~spinweb.core.control_kernels.torque_jit`, the definition every solver uses.
         Not defined for ``spin_up`` (the torque there is an output of the dynamics).
         """
-        if self.law == "none":
-            return 0.0
-        if self.law == "droop":
-            if self.off_time is not None and t >= self.off_time:
-                return 0.0
-            return float(self.torque_max) * (1.0 - omega_h / float(self.omega_max))  # type: ignore[arg-type]
-        if self.law == "scheduled":
-            return 0.0 if switched_off else float(self.torque)  # type: ignore[arg-type]
-        raise ValueError("spin_up prescribes the hub rate; its torque is an output")
+        if self.prescribes_rate:
+            raise ValueError("spin_up prescribes the hub rate; its torque is an output")
+        from .control_kernels import torque_jit
+
+        return float(torque_jit(self.pack(), t, omega_h, arm_length, switched_off))
 
     def rate_at(self, t: float, omega_0: float = 0.0) -> tuple[float, float]:
         """``spin_up`` only: prescribed (omega_h [rad/s], d omega_h/dt [rad/s^2]) at ``t``.
 
-        The ramp runs linearly from ``omega_0`` (0 by default: from rest) to ``omega_max``.
+        The ramp runs linearly from ``omega_0`` (the hub rate at t = 0; 0 by default: from
+        rest) to ``omega_max`` (:func:`~spinweb.core.control_kernels.prescribed_rate_jit`).
         """
-        om = float(self.omega_max)  # type: ignore[arg-type]
-        ramp = float(self.ramp_time)  # type: ignore[arg-type]
-        if t < ramp:
-            rate = (om - omega_0) / ramp
-            return omega_0 + rate * t, rate
-        return om, 0.0
+        from .control_kernels import prescribed_rate_jit
+
+        w, wdot = prescribed_rate_jit(self.pack(), t, omega_0)
+        return float(w), float(wdot)
 
     def as_dict(self) -> dict[str, object]:
         """Inputs as a plain dict (JSON-ready)."""

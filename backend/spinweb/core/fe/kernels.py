@@ -20,7 +20,9 @@ velocities at half steps ``v^{n-1/2}``):
    for the new rate ``w`` (a few Newton iterations), ``tau`` the cables' torque on the
    attached nodes. This is the discrete angular momentum balance of the constrained
    leapfrog, so ``L = J_h w + sum m (x x v)_z`` changes exactly by ``M dt`` per step, contact
-   events included. The droop torque uses the mid-step rate ``(w_prev + w) / 2``.
+   events included. The torque law (:mod:`spinweb.core.control_kernels`, shared with the
+   analytical model) is taken at the mid-step rate ``(w_prev + w) / 2``; ``spin_up``
+   prescribes the rate, ramping from the rate at t = 0 as in the analytical model.
 4. **Update.** Free nodes: ``v += dt F / m - c dt (v - Omega e_z x x)``, ``x += dt v``, with
    the mass damping ``c`` (``cmass``, 1/s, usually 0) acting on the motion relative to the
    free nodes' own rigid rotation ``Omega = L_free / I_free`` (no moment about z).
@@ -38,17 +40,7 @@ import math
 import numpy as np
 
 from .._numba import njit
-from ..control import (
-    C_LAW,
-    C_OFF_TIME,
-    C_OMEGA_MAX,
-    C_RAMP_TIME,
-    C_TORQUE,
-    C_TORQUE_MAX,
-    LAW_DROOP,
-    LAW_SCHEDULED,
-    LAW_SPIN_UP,
-)
+from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
 
 # hub state array
 H_THETA = 0  # hub angle at x^n [rad]
@@ -61,7 +53,9 @@ H_TORQUE = 6  # torque of the last step [N m]
 H_SWITCHED = 7  # 1 once the scheduled law has switched off
 H_CAPTURES = 8  # count of nodes that stuck to the hub
 H_RELEASES = 9  # count of nodes that lifted off
-H_SIZE = 10
+H_OMEGA0 = 10  # hub rate at t = 0 [rad/s] (the spin_up ramp starts there)
+H_ARM_LENGTH = 11  # mean arm length L last measured by the solver [m] (laws scheduled on L)
+H_SIZE = 12
 
 LIFT_OFF_NOISE = 1e-8  # [N] least outward pull that lifts a node off (rounding of cables at rest)
 
@@ -157,12 +151,9 @@ def advance_jit(
     theta = hub[H_THETA]
     om = hub[H_OMEGA]
     J = hub[H_J]
-    law = int(ctrl[C_LAW])
-    tmax = ctrl[C_TORQUE_MAX]
-    ommax = ctrl[C_OMEGA_MAX]
-    toff = ctrl[C_OFF_TIME]
-    ramp = ctrl[C_RAMP_TIME]
-    tq = ctrl[C_TORQUE]
+    prescribed = prescribes_rate_jit(ctrl)
+    omega_0 = hub[H_OMEGA0]
+    arm_length = hub[H_ARM_LENGTH]
     rh2 = r_h * r_h
     work = hub[H_WORK]
     work_abs = hub[H_WORK_ABS]
@@ -239,20 +230,15 @@ def advance_jit(
             tau += xi * force[i, 1] - yi * force[i, 0]
         # 3. hub rate at the next half step
         rhs = J * om + L_att + dt * tau
-        if law == LAW_SPIN_UP:
-            th = t + 0.5 * dt
-            w = ommax * th / ramp if th < ramp else ommax
+        if prescribed:
+            w = prescribed_rate_jit(ctrl, t + 0.5 * dt, omega_0)[0]
             torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
         else:
-            cM = 0.0
-            M0 = 0.0
-            if law == LAW_DROOP:
-                if t < toff:
-                    cM = 0.5 * tmax / ommax
-                    M0 = tmax * (1.0 - 0.5 * om / ommax)
-            elif law == LAW_SCHEDULED:
-                if switched == 0.0:
-                    M0 = tq
+            # the law M = a + b omega (control_kernels) at the mid-step rate (om + w) / 2:
+            # M = M0 - cM w, implicit in w
+            m_a, m_b = torque_terms_jit(ctrl, t, arm_length, switched != 0.0)
+            cM = -0.5 * m_b
+            M0 = m_a + 0.5 * m_b * om
             target = rhs + dt * M0
             w = om
             for _it in range(8):

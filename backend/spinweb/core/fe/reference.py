@@ -10,17 +10,7 @@ import math
 
 import numpy as np
 
-from ..control import (
-    C_LAW,
-    C_OFF_TIME,
-    C_OMEGA_MAX,
-    C_RAMP_TIME,
-    C_TORQUE,
-    C_TORQUE_MAX,
-    LAW_DROOP,
-    LAW_SCHEDULED,
-    LAW_SPIN_UP,
-)
+from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
 from . import kernels as K
 
 
@@ -53,7 +43,6 @@ def advance_numpy(
     if mu < math.inf:
         raise ValueError("the numpy reference models the sticking contact only (mu = inf)")
     a, b = elem[:, 0], elem[:, 1]
-    law = int(ctrl[C_LAW])
     om = float(hub[K.H_OMEGA])
     J = float(hub[K.H_J])
     rh2 = r_h * r_h
@@ -90,19 +79,13 @@ def advance_numpy(
         L_att = float(np.sum(mass[att] * (xa * v[att, 1] - ya * v[att, 0])))
         tau = float(np.sum(xa * force[att, 1] - ya * force[att, 0]))
         rhs = J * om + L_att + dt * tau
-        if law == LAW_SPIN_UP:
-            th = t + 0.5 * dt
-            ramp = ctrl[C_RAMP_TIME]
-            w = ctrl[C_OMEGA_MAX] * th / ramp if th < ramp else ctrl[C_OMEGA_MAX]
+        if prescribes_rate_jit(ctrl):
+            w = float(prescribed_rate_jit(ctrl, t + 0.5 * dt, hub[K.H_OMEGA0])[0])
             torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
         else:
-            cM = 0.0
-            M0 = 0.0
-            if law == LAW_DROOP and t < ctrl[C_OFF_TIME]:
-                cM = 0.5 * ctrl[C_TORQUE_MAX] / ctrl[C_OMEGA_MAX]
-                M0 = ctrl[C_TORQUE_MAX] * (1.0 - 0.5 * om / ctrl[C_OMEGA_MAX])
-            elif law == LAW_SCHEDULED and hub[K.H_SWITCHED] == 0.0:
-                M0 = ctrl[C_TORQUE]
+            m_a, m_b = torque_terms_jit(ctrl, t, hub[K.H_ARM_LENGTH], hub[K.H_SWITCHED] != 0.0)
+            cM = -0.5 * m_b
+            M0 = m_a + 0.5 * m_b * om
             target = rhs + dt * M0
             w = om
             for _ in range(8):

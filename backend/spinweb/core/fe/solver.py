@@ -281,6 +281,7 @@ def run(
     hub[K.H_OMEGA] = p.omega_0
     hub[K.H_OMEGA_PREV] = p.omega_0
     hub[K.H_J] = full.hub_inertia
+    hub[K.H_OMEGA0] = p.omega_0
     beta = 0.0
     if p.damping > 0.0:
         beta = 2.0 * p.damping / full.omega_max()
@@ -321,12 +322,13 @@ def run(
         if not (np.isfinite(d).all() and np.isfinite(x).all()):
             return f"instability at t = {t_grid[k]:.6g} s: non-finite node positions or velocities"
         L, alpha = measure_arms(full, x, flag, float(hub[K.H_THETA]), alpha_arms)
+        hub[K.H_ARM_LENGTH] = L
         wc, rc = _corner_stats(full, x, ve)
         om = float(d[K.D_OMEGA])
         if control.law == "spin_up":
             M = float(hub[K.H_TORQUE])
         else:
-            M = control.torque_at(float(t_grid[k]), om, bool(hub[K.H_SWITCHED]))
+            M = control.torque_at(float(t_grid[k]), om, bool(hub[K.H_SWITCHED]), L)
         if k == 0:
             M = M if control.law != "spin_up" else 0.0
         E = float(d[K.D_KINETIC] + d[K.D_STRAIN])
@@ -409,6 +411,7 @@ def run(
                 if control.law == "scheduled" and hub[K.H_SWITCHED] == 0.0:
                     x, _, flag = full_state()
                     L, _ = measure_arms(full, x, flag, float(hub[K.H_THETA]))
+                    hub[K.H_ARM_LENGTH] = L
                     if L >= float(control.until_fraction) * H_arm:  # type: ignore[arg-type]
                         hub[K.H_SWITCHED] = 1.0
                 if cancel is not None and cancel():
