@@ -59,6 +59,31 @@ _SIM_KEYS = {"t_end", "omega_0", "initial_length", "samples"}
 _CABLE_KEYS = {"youngs_modulus", "density"}
 
 
+def defaults(deployment: str = "one_step") -> dict[str, Any]:
+    """The value of each optional FE field when a request leaves it out, for ``deployment``.
+
+    The one source of the FE defaults: :meth:`FEParams.from_dict` fills them from here, and
+    the REST API, the CLI and the page show them from here. ``contact_friction`` ``None`` is
+    the sticking contact.
+    """
+    return {
+        "simulation": {"t_end": 300.0, "samples": DEFAULT_SAMPLES},
+        "deployment": "one_step",
+        "mesh_width": DEFAULT_MESH_WIDTH,
+        "cable": {"youngs_modulus": DEFAULT_YOUNGS_MODULUS, "density": DEFAULT_DENSITY},
+        "damping": 0.0,
+        "mass_damping": 0.0,
+        "contact_friction": None,
+        "cfl": DEFAULT_CFL,
+        "snapshots": DEFAULT_SNAPSHOTS,
+        "arm_elements": DEFAULT_ARM_ELEMENTS,
+        "hold_factor": 1.0,
+        "coil_prestrain": 0.0,
+        "initial_state": "folded",
+        "fold": "accordion",
+    }
+
+
 def _mapping(name: str, value: object) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
         raise InvalidInput(name, "must be an object")
@@ -185,12 +210,16 @@ class FEParams:
         sim = _mapping("simulation", p.get("simulation") or {})
         _no_unknown("simulation.", sim, _SIM_KEYS)
         notes: list[str] = []
+        deployment = p.get("deployment") or "one_step"
+        if deployment not in DEPLOYMENTS:
+            raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
+        D = defaults(deployment)
 
-        t_end = positive("simulation.t_end", sim.get("t_end", 300.0))
+        t_end = positive("simulation.t_end", sim.get("t_end", D["simulation"]["t_end"]))
         if t_end > MAX_T_END:
             raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
         samples = _integer(
-            "simulation.samples", sim.get("samples", DEFAULT_SAMPLES), 2, MAX_SAMPLES
+            "simulation.samples", sim.get("samples", D["simulation"]["samples"]), 2, MAX_SAMPLES
         )
         w0 = sim.get("omega_0")
         if w0 is None:
@@ -204,13 +233,10 @@ class FEParams:
                 "element at each arm tip"
             )
 
-        deployment = p.get("deployment", "one_step") or "one_step"
-        if deployment not in DEPLOYMENTS:
-            raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
-        fold = p.get("fold", "accordion") or "accordion"
+        fold = p.get("fold") or D["fold"]
         if fold not in FOLDS:
             raise InvalidInput("fold", f"must be one of {', '.join(FOLDS)}")
-        initial_state = p.get("initial_state", "folded") or "folded"
+        initial_state = p.get("initial_state") or D["initial_state"]
         if initial_state not in INITIAL_STATES:
             raise InvalidInput("initial_state", f"must be one of {', '.join(INITIAL_STATES)}")
 
@@ -235,7 +261,7 @@ class FEParams:
             if p.get("release_control") is not None:
                 raise InvalidInput("release_control", "applies to the two_step deployment only")
 
-        mesh_width = positive("mesh_width", p.get("mesh_width", DEFAULT_MESH_WIDTH))
+        mesh_width = positive("mesh_width", p.get("mesh_width", D["mesh_width"]))
         if deployment != "arms":
             if system.arms != 4:
                 raise InvalidInput(
@@ -258,20 +284,25 @@ class FEParams:
                 raise InvalidInput("mesh_width", f"gives more than {MAX_CELLS} cells along a side")
         cable = _mapping("cable", p.get("cable") or {})
         _no_unknown("cable.", cable, _CABLE_KEYS)
-        E = positive("cable.youngs_modulus", cable.get("youngs_modulus", DEFAULT_YOUNGS_MODULUS))
-        rho = positive("cable.density", cable.get("density", DEFAULT_DENSITY))
+        E = positive(
+            "cable.youngs_modulus", cable.get("youngs_modulus", D["cable"]["youngs_modulus"])
+        )
+        rho = positive("cable.density", cable.get("density", D["cable"]["density"]))
         if system.web_mass <= 0.0:
             raise InvalidInput("system.web_mass", "must be greater than 0 for the FE model")
 
-        damping = p.get("damping", 0.0)
-        damping = non_negative("damping", 0.0 if damping is None else damping)
+        damping = p.get("damping")
+        damping = non_negative("damping", D["damping"] if damping is None else damping)
         if damping >= 1.0:
             raise InvalidInput("damping", "must be below 1 (a fraction of critical damping)")
-        mass_damping = p.get("mass_damping", 0.0)
-        mass_damping = non_negative("mass_damping", 0.0 if mass_damping is None else mass_damping)
+        mass_damping = p.get("mass_damping")
+        mass_damping = non_negative(
+            "mass_damping", D["mass_damping"] if mass_damping is None else mass_damping
+        )
         if mass_damping > MAX_MASS_DAMPING:
             raise InvalidInput("mass_damping", f"must be at most {MAX_MASS_DAMPING:g} 1/s")
-        friction = p.get("contact_friction")
+        # absent: the default; an explicit null: the sticking contact
+        friction = p.get("contact_friction", D["contact_friction"])
         if friction is not None:
             friction = non_negative("contact_friction", friction)
             if friction > MAX_CONTACT_FRICTION:
@@ -279,19 +310,19 @@ class FEParams:
                     "contact_friction",
                     f"must be at most {MAX_CONTACT_FRICTION:g} (null for sticking contact)",
                 )
-        cfl = positive("cfl", p.get("cfl", DEFAULT_CFL) or DEFAULT_CFL)
+        cfl = positive("cfl", p.get("cfl") or D["cfl"])
         if cfl > MAX_CFL:
             raise InvalidInput("cfl", f"must be at most {MAX_CFL:g}")
         if cfl > 1.0:
             notes.append(f"cfl = {cfl:g} > 1 exceeds the stable time step; expect an instability")
-        snapshots = _integer("snapshots", p.get("snapshots", DEFAULT_SNAPSHOTS), 0, MAX_SNAPSHOTS)
+        snapshots = _integer("snapshots", p.get("snapshots", D["snapshots"]), 0, MAX_SNAPSHOTS)
         arm_elements = _integer(
-            "arm_elements", p.get("arm_elements", DEFAULT_ARM_ELEMENTS), 2, MAX_ARM_ELEMENTS
+            "arm_elements", p.get("arm_elements", D["arm_elements"]), 2, MAX_ARM_ELEMENTS
         )
-        hold = non_negative("hold_factor", p.get("hold_factor", 1.0))
+        hold = non_negative("hold_factor", p.get("hold_factor", D["hold_factor"]))
         if hold > 1e6:
             raise InvalidInput("hold_factor", "must be at most 1e6")
-        pre = non_negative("coil_prestrain", p.get("coil_prestrain", 0.0))
+        pre = non_negative("coil_prestrain", p.get("coil_prestrain", D["coil_prestrain"]))
         if pre > 0.01:
             raise InvalidInput("coil_prestrain", "must be at most 0.01")
         return cls(
