@@ -1,4 +1,8 @@
-"""Every request file in examples/ runs, through the CLI, with the paper's answer."""
+"""Every request file in examples/ runs, through the CLI, with the paper's answer.
+
+The files of the paper's figures (fig*.json) name its printed arm equations, "paper", and
+their answers say so; the mission example is a design question and names the default,
+"lagrange"."""
 
 from __future__ import annotations
 
@@ -47,6 +51,7 @@ def test_analytical_example(tmp_path, name):
     rc, d = run(tmp_path, "simulate", name)
     assert rc == 0 and d["status"] == 0
     s = d["summary"]
+    assert s["arm_model"] == "paper"
     if name == "fig7_uncontrolled.json":
         assert s["hub_reversed"] and s["coiled_back"]
     elif name == "fig10_droop.json":
@@ -58,10 +63,13 @@ def test_analytical_example(tmp_path, name):
 def test_sizing_example(tmp_path):
     rc, d = run(tmp_path, "sizing", "fig14_sizing.json")
     assert rc == 0 and len(d["cells"]) == 25 and all(c["found"] for c in d["cells"])
+    assert d["arm_model"] == "paper"
+    (case,) = [c for c in d["cells"] if (c["omega_max"], c["hub_radius"]) == (0.2, 6.3)]
+    assert case["torque_max"] == pytest.approx(24.68, rel=2e-3)  # docs/sizing.md
 
 
 def test_mission_example(tmp_path):
     rc, d = run(tmp_path, "mission", "mission_10min.json")
-    assert rc == 0 and d["recommended"] is not None
+    assert rc == 0 and d["recommended"] is not None and d["arm_model"] == "lagrange"
     req = json.loads((EXAMPLES / "mission_10min.json").read_text())
     assert d["recommended"]["torque_max"] <= req["requirements"]["torque_limit"]

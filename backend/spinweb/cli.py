@@ -1,4 +1,4 @@
-"""The ``spinweb`` command (design.md §6).
+"""The ``spinweb`` command (docs/api.md, "Command line").
 
 ::
 
@@ -13,7 +13,8 @@
     spinweb --version
 
 ``REQ.json`` is the body of the matching REST request (``-`` reads stdin); it goes through the
-same schemas and checks as the API. The result JSON goes to ``-o FILE`` (stdout by default).
+same schemas and checks as the API, with the same defaults (the arm model is "lagrange" unless
+the request names "paper"). The result JSON goes to ``-o FILE`` (stdout by default).
 
 Exit codes: 0 success; 1 the simulation did not reach ``t_end`` (the result is still written)
 or an unexpected error; 2 bad usage or bad input, one ``field.path: rule`` line per error on
@@ -356,7 +357,8 @@ def build_parser() -> argparse.ArgumentParser:
         "simulate",
         _cmd_simulate,
         "run the analytical model (body of POST /api/v1/analytical/simulate)",
-        "Run the analytical 3-DOF model on REQ (JSON, '-' for stdin).",
+        "Run the analytical 3-DOF model on REQ (JSON, '-' for stdin); the arm model is "
+        "system.arm_model, 'lagrange' unless REQ names 'paper'.",
         csv="also write the time series as CSV",
     )
     for name, body in (("budgets", "POST /api/v1/budgets"), ("flywheel", "POST /api/v1/flywheel")):

@@ -1,4 +1,5 @@
-"""POST /api/v1/analytical/simulate on the paper's cases (Figs. 7, 9, 10)."""
+"""POST /api/v1/analytical/simulate on the paper's cases (Figs. 7, 9, 10: the presets name the
+paper's arm equations, "paper") and on the shortest body (the default, "lagrange")."""
 
 from __future__ import annotations
 
@@ -99,8 +100,38 @@ def test_json_is_strict(client, free):
     assert None in r.json()["coriolis_ratio"] or None in r.json()["inertial_ratio"]
 
 
-def test_lagrange_arm_model(client, droop):
+MINIMAL = {
+    "system": {
+        "hub_mass": 100,
+        "hub_radius": 6.3,
+        "web_side": 100,
+        "web_mass": 122,
+        "corner_mass": 1,
+    },
+    "control": {"law": "droop", "torque_max": 126, "omega_max": 0.3141592653589793},
+    "simulation": {"t_end": 300},
+}
+"""The shortest body of the paper's droop case: only the required fields."""
+
+
+def test_default_request_is_lagrange_and_warns_of_the_reversal(client, droop):
+    """The shortest body runs the momentum-conserving model and says so; with it 126 N m
+    lets the hub turn backwards, and the answer warns with the cause and the remedy."""
+    d = _run(client, MINIMAL)
+    s = d["summary"]
+    assert d["status"] == 0 and s["arm_model"] == "lagrange"
+    assert s["hub_reversed"] is True and s["omega_hub_min"] < -0.05
+    (warning,) = [w for w in d["warnings"] if w.startswith("hub reversal")]
+    assert "stall torque" in warning and "sizing" in warning
+    # the same as naming "lagrange", not the paper's Fig. 10
     droop["system"]["arm_model"] = "lagrange"
-    droop["simulation"]["samples"] = 101
-    d = _run(client, droop)
-    assert d["status"] == 0
+    assert _run(client, droop) == d
+    droop["system"]["arm_model"] = "paper"
+    fig10 = _run(client, droop)
+    assert fig10["summary"]["arm_model"] == "paper" and fig10["summary"]["hub_reversed"] is False
+
+
+def test_summary_names_the_model_of_every_preset(client, free, spin_up):
+    for body in (free, spin_up):
+        body["simulation"]["samples"] = 11
+        assert _run(client, body)["summary"]["arm_model"] == "paper"  # the paper's figures

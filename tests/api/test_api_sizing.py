@@ -11,7 +11,7 @@ from api_helpers import locs, make_client
 
 from spinweb.api import create_app
 from spinweb.core.sizing import judge_run
-from spinweb.core.system import paper_system
+from spinweb.core.system import System
 from spinweb.schemas import MISSION_EXAMPLE, SIZING_EXAMPLE
 from spinweb.settings import Settings
 
@@ -27,8 +27,10 @@ def small(**changes):
 
 
 def test_torque_power_grid(client):
-    r = client.post(URL, json=small())
+    body = small()
+    r = client.post(URL, json=body)
     assert r.status_code == 200, r.text
+    assert r.json()["arm_model"] == body["system"]["arm_model"] == "paper"  # Fig. 14's model
     cells = r.json()["cells"]
     assert [(c["omega_max"], c["hub_radius"]) for c in cells] == [
         (0.1, 4.0),
@@ -38,11 +40,10 @@ def test_torque_power_grid(client):
     ]
     for c in cells:
         assert c["found"] and c["monotone"]
-        # the returned torque is a success, checked with the core directly
-        assert (
-            judge_run(paper_system(hub_radius=c["hub_radius"]), c["omega_max"], c["torque_max"])
-            == "success"
-        )
+        # the returned torque is a success, checked with the core directly on the same system
+        system = System(**{**body["system"], "hub_radius": c["hub_radius"]})
+        assert judge_run(system, c["omega_max"], c["torque_max"]) == "success"
+        assert judge_run(system, c["omega_max"], 0.99 * c["torque_max"]) != "success"
         for key in ("t_deployed", "power_hub_peak", "power_flywheel_peak", "energy_hub"):
             assert c[key] > 0
 
@@ -157,3 +158,40 @@ def test_schema_documents_units(client):
             if not nested:  # objects document their own fields
                 assert "[" in prop.get("description", ""), (name, field)
     assert math.isclose(spec["SizingRequest"]["examples"][0]["tolerance"], 1e-3)
+
+
+REQUIRED_SYSTEM = {"hub_mass": 100, "hub_radius": 6.3, "web_side": 100, "web_mass": 122,
+                   "corner_mass": 1}  # fmt: skip
+
+
+def test_minimal_sizing_request_is_lagrange(client):
+    """Only the required fields: the default arm model, named in the answer; at the paper's
+    case (pi/10 rad/s, 6.3 m) it needs more than the paper's 126 N m."""
+    body = {"system": REQUIRED_SYSTEM, "omega_max": [math.pi / 10], "hub_radius": [6.3]}
+    r = client.post(URL, json=body)
+    assert r.status_code == 200, r.text
+    d = r.json()
+    assert d["arm_model"] == "lagrange" and d["warnings"] == []
+    (c,) = d["cells"]
+    assert c["found"] and c["monotone"] and c["torque_max"] > 126.0
+    assert judge_run(System(**REQUIRED_SYSTEM), c["omega_max"], c["torque_max"]) == "success"
+    paper = client.post(URL, json={**body, "system": {**REQUIRED_SYSTEM, "arm_model": "paper"}})
+    assert paper.json()["arm_model"] == "paper"
+    assert paper.json()["cells"][0]["torque_max"] < 126.0 < c["torque_max"]
+
+
+def test_minimal_mission_request_is_lagrange(client):
+    body = {
+        "system": REQUIRED_SYSTEM,
+        "omega_max": [0.02, 0.05],
+        "hub_radius": [6.3],
+        "requirements": {"t_deployed_max": 600.0, "omega_web_final": 0.25 * 2 * math.pi / 60},
+        "flywheel": {"material": MISSION_EXAMPLE["flywheel"]["material"], "radius": 0.4},
+    }
+    r = client.post(MISSION, json=body)
+    assert r.status_code == 200, r.text
+    d = r.json()
+    assert d["arm_model"] == "lagrange"
+    assert d["recommended"] is not None and d["recommended"]["feasible"]
+    named = client.post(MISSION, json={**body, "system": {**REQUIRED_SYSTEM, "arm_model": "paper"}})
+    assert named.json()["arm_model"] == "paper"

@@ -29,7 +29,8 @@ from spinweb.core.analytical import simulate
 from spinweb.core.control import Control
 from spinweb.core.system import paper_system
 t1 = time.perf_counter()
-simulate(paper_system(), Control("droop", torque_max=126.0, omega_max=math.pi / 10), t_end=300.0)
+ctl = Control("droop", torque_max=126.0, omega_max=math.pi / 10)
+simulate(paper_system(arm_model="paper"), ctl, t_end=300.0)
 t2 = time.perf_counter()
 print(f"{t1 - t0:.3f} {t2 - t1:.3f}")
 """
@@ -57,7 +58,7 @@ def main() -> None:
 
     W = math.pi / 10
     t_end = 60.0 if args.quick else 300.0
-    system = paper_system()
+    system = paper_system(arm_model="paper")  # Fig. 10 as the paper computed it
     ctl = Control("droop", torque_max=126.0, omega_max=W)
     rtol = 1e-9
 

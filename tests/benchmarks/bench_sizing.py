@@ -88,7 +88,7 @@ def main() -> None:
     n = 3 if args.quick else 8
     ws = np.geomspace(0.05, 1.0, n)
     rs = np.linspace(1.0, 8.0, n)
-    system = paper_system()
+    system = paper_system(arm_model="paper")  # Fig. 14 as the paper computed it
     search_cell(system, 0.3, Criteria(), PAPER_FLYWHEEL)  # compile / load the cache
     t0 = time.perf_counter()
     res = torque_power_search(system, ws, rs, tolerance=1e-3)
@@ -97,7 +97,7 @@ def main() -> None:
     torque_power_search(system, ws, rs, tolerance=1e-3, workers=1)
     t_grid1 = time.perf_counter() - t0
     runs = sum(c.runs for c in res.cells)
-    cell_sys = paper_system(hub_radius=6.3)
+    cell_sys = paper_system(hub_radius=6.3, arm_model="paper")
     t0 = time.perf_counter()
     cell = search_cell(cell_sys, math.pi / 10, Criteria(), PAPER_FLYWHEEL)
     t_cell = time.perf_counter() - t0

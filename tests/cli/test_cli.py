@@ -84,6 +84,32 @@ def test_simulate_prints_warnings_on_stderr(tmp_path, capsys):
     assert "warning: hub reversal" in capsys.readouterr().err
 
 
+MINIMAL = {
+    "system": {"hub_mass": 100, "hub_radius": 6.3, "web_side": 100, "web_mass": 122,
+               "corner_mass": 1},
+    "control": {"law": "droop", "torque_max": 126, "omega_max": 0.3141592653589793},
+    "simulation": {"t_end": 300},
+}  # fmt: skip
+
+
+@pytest.mark.filterwarnings("ignore:.*starlette.testclient:UserWarning")
+def test_simulate_default_request_is_lagrange(tmp_path, capsys):
+    """The shortest body: the default arm model, named in the summary, the hub-reversal
+    warning with its cause on stderr, and the same answer as the REST API."""
+    from fastapi.testclient import TestClient
+
+    from spinweb.api import create_app
+    from spinweb.settings import Settings
+
+    assert cli.main(["simulate", write(tmp_path, MINIMAL)]) == 0
+    captured = capsys.readouterr()
+    d = json.loads(captured.out)
+    assert d["summary"]["arm_model"] == "lagrange" and d["summary"]["hub_reversed"] is True
+    assert "warning: hub reversal" in captured.err and "stall torque" in captured.err
+    d_rest = TestClient(create_app(Settings())).post("/api/v1/analytical/simulate", json=MINIMAL)
+    assert d == d_rest.json()
+
+
 def test_budgets(tmp_path, capsys):
     assert cli.main(["budgets", write(tmp_path, BUDGET_EXAMPLE)]) == 0
     d = json.loads(capsys.readouterr().out)

@@ -51,3 +51,14 @@ def test_mission(tmp_path):
     assert main(["mission", str(f), "-o", str(out)]) == 0
     d = json.loads(out.read_text())
     assert d["recommended"]["feasible"]
+
+
+def test_sizing_minimal_request_is_lagrange(tmp_path):
+    system = {"hub_mass": 100, "hub_radius": 6.3, "web_side": 100, "web_mass": 122,
+              "corner_mass": 1}  # fmt: skip
+    f = tmp_path / "req.json"
+    f.write_text(json.dumps({"system": system, "omega_max": [0.1], "hub_radius": [4.0]}))
+    out = tmp_path / "out.json"
+    assert main(["sizing", str(f), "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["arm_model"] == "lagrange" and d["cells"][0]["found"]

@@ -1,4 +1,8 @@
-"""The paper's qualitative results on its system, with the "paper" arm model (Figs. 7, 9, 10)."""
+"""The paper's qualitative results on its system, with the "paper" arm model (Figs. 7, 9, 10).
+
+The figures were computed with the paper's printed arm equations, so every run here names
+``arm_model="paper"``; the default ("lagrange") is tested in test_default_arm_model.py.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +17,13 @@ from spinweb.core.system import paper_system
 W0 = math.pi / 10.0
 
 
+def paper_figures_system():
+    """The system of the paper's figures: its data and its printed arm equations."""
+    return paper_system(arm_model="paper")
+
+
 def test_fig7_uncontrolled_reverses_and_coils_back():
-    res = simulate(paper_system(), Control("none"), t_end=300.0, omega_0=W0)
+    res = simulate(paper_figures_system(), Control("none"), t_end=300.0, omega_0=W0)
     assert res.success
     s = res.summary
     assert s["hub_reversed"] and s["omega_hub_min"] < 0
@@ -27,7 +36,7 @@ def test_fig7_uncontrolled_reverses_and_coils_back():
 
 def test_fig10_droop_deploys_without_reversal():
     ctl = Control("droop", torque_max=126.0, omega_max=W0)
-    res = simulate(paper_system(), ctl, t_end=300.0)
+    res = simulate(paper_figures_system(), ctl, t_end=300.0)
     s = res.series
     assert res.success
     assert res.summary["t_deployed"] is not None
@@ -45,7 +54,7 @@ def test_fig10_droop_deploys_without_reversal():
 
 def test_fig9_spin_up_holds_then_deploys_then_oscillates():
     ctl = Control("spin_up", omega_max=W0, ramp_time=75.0)
-    res = simulate(paper_system(), ctl, t_end=300.0, samples=3001)
+    res = simulate(paper_figures_system(), ctl, t_end=300.0, samples=3001)
     s = res.series
     assert res.success
     t, phase, L, alpha = s["t"], s["phase"], s["arm_length"], s["alpha"]

@@ -1,4 +1,5 @@
-"""The Fig. 14 torque/power search (design.md §3)."""
+"""The Fig. 14 torque/power search (docs/sizing.md), under both arm models: the default
+("lagrange") and the paper's printed equations ("paper"), which its Fig. 14 was computed with."""
 
 from __future__ import annotations
 
@@ -24,10 +25,18 @@ TOL = 1e-3
 W = math.pi / 10.0
 
 
-@pytest.fixture(scope="module")
-def grid():
-    """A 3 x 3 grid on the paper's system."""
-    return torque_power_search(paper_system(), [0.1, 0.2, 0.4], [2.0, 4.0, 6.3], tolerance=TOL)
+@pytest.fixture(scope="module", params=["lagrange", "paper"])
+def grid(request):
+    """A 3 x 3 grid on the paper's system, with each arm model."""
+    system = paper_system(arm_model=request.param)
+    result = torque_power_search(system, [0.1, 0.2, 0.4], [2.0, 4.0, 6.3], tolerance=TOL)
+    assert result.arm_model == request.param  # the result names its model
+    return result
+
+
+def grid_system(grid, hub_radius):
+    """The system of one column of ``grid`` (its arm model, that hub radius)."""
+    return paper_system(hub_radius=hub_radius, arm_model=grid.arm_model)
 
 
 def cell_at(result, omega_max, hub_radius):
@@ -80,7 +89,7 @@ def test_returned_torque_succeeds_and_just_below_fails(grid):
     system = paper_system()
     for c in grid.cells:
         assert c.found and c.monotone, c
-        sysc = paper_system(hub_radius=c.hub_radius)
+        sysc = grid_system(grid, c.hub_radius)
         assert judge_run(sysc, c.omega_max, c.torque_max) == "success"
         assert judge_run(sysc, c.omega_max, c.torque_max * (1 - 2 * TOL)) != "success"
         assert c.bracket_low is not None and c.bracket_low < c.torque_max
@@ -88,7 +97,7 @@ def test_returned_torque_succeeds_and_just_below_fails(grid):
         assert c.bracket_low_outcome in ("hub_slow", "retracted", "not_deployed")
     # an independent check of one cell from the plain simulation's samples
     c = cell_at(grid, 0.2, 4.0)
-    sysc = paper_system(hub_radius=4.0)
+    sysc = grid_system(grid, 4.0)
     assert criteria_hold(sysc, 0.2, c.torque_max * 1.01)
     assert not criteria_hold(sysc, 0.2, c.torque_max * 0.97)
     assert system.H == 50.0
@@ -96,7 +105,7 @@ def test_returned_torque_succeeds_and_just_below_fails(grid):
 
 def test_success_is_monotone_over_a_scan(grid):
     for c in grid.cells:
-        sysc = paper_system(hub_radius=c.hub_radius)
+        sysc = grid_system(grid, c.hub_radius)
         scan = np.geomspace(0.05 * c.torque_max, 20 * c.torque_max, 40)
         ok = np.array([judge_run(sysc, c.omega_max, m) == "success" for m in scan])
         # a step function: failures then successes, switching at the returned value

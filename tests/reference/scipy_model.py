@@ -1,9 +1,10 @@
-"""Independent reference implementation of the analytical 3-DOF model (design.md §2).
+"""Independent reference implementation of the analytical 3-DOF model (docs/analytical.md).
 
 Written apart from ``spinweb.core.analytical`` so that tests can check the compiled model
 against it. Pure Python + SciPy: ``solve_ivp`` (DOP853 by default, tight tolerances) with a
 terminal event at every phase change and restarts after it; the ``"lagrange"`` equations of
-motion are derived with SymPy from the kinetic energies in design.md and lambdified.
+motion are derived with SymPy from the kinetic energies of docs/analytical.md and lambdified.
+A system that names no ``arm_model`` gets ``"lagrange"``, as in ``spinweb.core.system``.
 
 Symbols: ``r`` hub radius, ``H`` arm length, ``n`` arms, ``m_w`` web mass, ``m_c`` corner mass,
 ``s`` coiling sign (-1: trailing arms), ``phi`` coiling angle (coiled, ``L = H - r s phi``),
@@ -64,7 +65,7 @@ class _Params:
         ji = sd.get("hub_inertia")
         self.J_h = float(ji) if ji is not None else 0.5 * self.m_h * self.r**2
         self.coiled_mass_on_hub = bool(sd.get("coiled_mass_on_hub", False))
-        self.model = sd.get("arm_model", "paper") or "paper"
+        self.model = sd.get("arm_model", "lagrange") or "lagrange"
         if self.model not in ("paper", "lagrange"):
             raise ValueError(f"unknown arm_model {self.model!r}")
         self.J_tot = self.J_h + (self.m_w + self.n * self.m_c) * self.r**2

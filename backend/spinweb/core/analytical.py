@@ -1,4 +1,4 @@
-"""Three-degree-of-freedom deployment of the coiled arms (Eqs. 10-29, design.md §2).
+"""Three-degree-of-freedom deployment of the coiled arms (Eqs. 10-29, docs/analytical.md).
 
 Degrees of freedom: the hub rate ``omega_h``, the coiling angle ``phi`` (coiled phase) or the
 arm angle ``varphi`` (free phase), and, through Eq. 24, the deployed length ``L``. The arms
@@ -13,15 +13,18 @@ through the phases
 
 Two arm models (``System.arm_model``):
 
-``"paper"``
-    The printed equations. Eqs. 21 and 28 weight the transverse balance by ``(a, b)``, which
-    makes the net transverse *force* on the arm vanish; with web mass on the arms the model
-    therefore does not conserve angular momentum.
-``"lagrange"``
-    The same kinematics with Lagrange's equations of its kinetic energy: the transverse
+``"lagrange"`` (the default)
+    The paper's kinematics with Lagrange's equations of its kinetic energy: the transverse
     equations become moment balances weighted by ``(b, c)`` (``c`` from the arm's second
     moment), and the still-coiled web mass rides on the hub. It conserves angular momentum
-    (with ``M = 0``) and energy. Both models are identical when ``m_w = 0``.
+    (with ``M = 0``) and energy, and the FE model follows it (docs/fe.md).
+``"paper"``
+    The printed equations, which reproduce the paper's figures. Eqs. 21 and 28 weight the
+    transverse balance by ``(a, b)``, which makes the net transverse *force* on the arm
+    vanish; with web mass on the arms the model therefore does not conserve angular momentum.
+
+Both models are identical when ``m_w = 0``. The result names its model
+(``summary["arm_model"]``).
 
 The integrator is a compiled Dormand-Prince 5(4) pair with dense output and event location
 (:mod:`spinweb.core.analytical_kernels`).
@@ -49,7 +52,7 @@ MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
 MAX_RATE = 1.0e3  # largest hub rate accepted [rad/s] (9549 rpm; the paper's largest is 12.6)
 DEFAULT_RTOL = 1e-9
 DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
-DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (design.md §3)
+DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (docs/sizing.md)
 NOT_JUDGED = np.zeros(K.K_SIZE)  # criteria array of a plain run
 ATOL_FRACTION = 1e-3  # absolute tolerance = rtol * ATOL_FRACTION * the component's scale
 
@@ -99,7 +102,7 @@ class AnalyticalResult:
         The time series on the uniform grid (keys of :data:`SERIES`); after an early stop
         they hold only the samples computed.
     summary : dict
-        Deployment time, extremes, energies and flags.
+        The arm model (``arm_model``), deployment time, extremes, energies and flags.
     warnings : list of str
         Broken model assumptions and failure modes (slack arm, hub reversal, coil-back,
         Eq. 5 ratio below 1).
@@ -325,6 +328,36 @@ def run_kernel(
     )
 
 
+def reversal_warning(
+    control: Control, t_reversal: float, omega_min: float, summary: Mapping[str, Any]
+) -> str:
+    """The hub-reversal warning: when, how far, and for the droop law what it means.
+
+    Under the droop law a reversed hub (omega_h < 0) makes Eq. 7 ask for more than its
+    stall torque ``M_max``; the run then fails the sizing criterion
+    ``|omega_h| > omega_fraction * omega_max`` (docs/sizing.md), and the remedy is a
+    larger ``torque_max``.
+    """
+    msg = (
+        f"hub reversal: omega_h changes sign at t = {t_reversal:.4g} s and falls to "
+        f"{omega_min:.4g} rad/s (the hub turns backwards)"
+    )
+    peak = summary.get("torque_peak")
+    if (
+        control.law == "droop"
+        and control.torque_max is not None
+        and peak is not None
+        and peak > control.torque_max * (1.0 + 1e-9)
+    ):
+        msg += (
+            f"; the droop law (Eq. 7) then asks for more than its stall torque: peak |M| = "
+            f"{peak:.4g} N m > M_max = {control.torque_max:.4g} N m. This torque does not "
+            "hold the deployment; the least M_max that keeps |omega_h| > omega_max/20 is what "
+            "the torque/power search (spinweb sizing, POST /api/v1/sizing/torque-power) finds"
+        )
+    return msg
+
+
 def _nan_to_none(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
@@ -360,6 +393,7 @@ def build_result(
     t_dep = info[K.I_T_DEPLOYED]
     omega_min = min(float(np.min(w)) if w.size else math.inf, info[K.I_OMEGA_MIN])
     summary: dict[str, Any] = {
+        "arm_model": system.arm_model,
         "t_deployed": _nan_to_none(t_dep),
         "deployed_fraction": DEPLOYED_FRACTION,
         "t_coil_off": _nan_to_none(info[K.I_T_COILOFF]),
@@ -414,7 +448,7 @@ def build_result(
             f"t = {info[K.I_T_TENSION_MIN]:.4g} s; the straight-arm assumption is broken there"
         )
     if summary["hub_reversed"]:
-        warnings.append(f"hub reversal: omega_h changes sign at t = {info[K.I_T_REVERSAL]:.4g} s")
+        warnings.append(reversal_warning(control, info[K.I_T_REVERSAL], omega_min, summary))
     if summary["coiled_back"]:
         warnings.append(
             f"coil-back: the arms wind back onto the hub at t = {info[K.I_T_COILBACK]:.4g} s"
@@ -456,7 +490,7 @@ def build_result(
 
 
 def simulate_request(request: Mapping[str, Any]) -> AnalyticalResult:
-    """Run a request dict shaped as the REST body of design.md §5 (already validated)."""
+    """Run a request dict shaped as the REST body (docs/api.md; already validated)."""
     sys_d = dict(request["system"])
     ctl_d = dict(request["control"])
     sim = dict(request.get("simulation") or {})

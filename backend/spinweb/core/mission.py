@@ -17,7 +17,8 @@ limit                  violated when
 
 The recommended design is the feasible candidate of least energy (``energy_hub`` by default,
 or ``energy_motor``). An infeasible candidate names its binding limit: the one it exceeds by
-the largest factor.
+the largest factor. The searches use the system's arm model (``"lagrange"`` by default),
+which the result reports as ``arm_model``.
 """
 
 from __future__ import annotations
@@ -130,6 +131,7 @@ class MissionResult:
     recommended: Candidate | None
     rank_by: str
     wall_time: float
+    arm_model: str  # arm model of the searches, "lagrange" or "paper"
     warnings: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
@@ -139,6 +141,7 @@ class MissionResult:
             "recommended": self.recommended.as_dict() if self.recommended else None,
             "feasible_count": sum(c.feasible for c in self.candidates),
             "rank_by": self.rank_by,
+            "arm_model": self.arm_model,
             "wall_time": self.wall_time,
             "warnings": list(self.warnings),
         }
@@ -247,4 +250,5 @@ def size_mission(
         rank_by=mission.rank_by,
         wall_time=search.wall_time,
         warnings=warnings,
+        arm_model=search.arm_model,
     )

@@ -1,4 +1,4 @@
-"""Torque and power requirements (Fig. 14) and inverse mission sizing (design.md §3).
+"""Torque and power requirements (Fig. 14) and inverse mission sizing (docs/sizing.md).
 
 For each cell (omega_max, r_h) of a grid, the least ``M_max`` of the droop law (Eq. 7, with
 ``omega_0 = omega_max``) that deploys the arms successfully:
@@ -9,9 +9,10 @@ For each cell (omega_max, r_h) of a grid, the least ``M_max`` of the droop law (
   ``criteria.horizon``).
 
 The least ``M_max`` is bracketed by doubling or halving from a dimensional guess and then
-bisected to a relative tolerance; the value returned is itself a success. The whole search of
-a cell is one compiled call (:func:`search_cell_jit`); cells run in parallel threads (the
-kernels release the GIL).
+bisected to a relative tolerance; the value returned is itself a success. The runs use the
+system's arm model (``"lagrange"`` unless it names ``"paper"``, the model of the paper's
+Fig. 14), which the result reports. The whole search of a cell is one compiled call
+(:func:`search_cell_jit`); cells run in parallel threads (the kernels release the GIL).
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ OUTCOMES = {
 
 @dataclass(frozen=True)
 class Criteria:
-    """Success test of an arm deployment (design.md §3)."""
+    """Success test of an arm deployment (docs/sizing.md)."""
 
     deployed_fraction: float = 0.95  # t_1: first time L >= fraction * H
     omega_fraction: float = 1.0 / 20.0  # |omega_h| > fraction * omega_max throughout
@@ -333,7 +334,9 @@ def torque_power_search(
     Parameters
     ----------
     system : System
-        The other data (masses, web side, arms, arm model); its hub radius is replaced.
+        The other data (masses, web side, arms, arm model); its hub radius is replaced. The
+        result's ``arm_model`` is the system's (default ``"lagrange"``; the paper's Fig. 14
+        used ``"paper"``).
     omega_max, hub_radius : sequences of float
         Grid axes [rad/s], [m]; every r_h must be below H.
     criteria : Criteria, optional

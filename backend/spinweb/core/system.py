@@ -21,6 +21,10 @@ from dataclasses import dataclass, field
 from .errors import InvalidInput, non_negative, positive
 
 ARM_MODELS = ("paper", "lagrange")
+DEFAULT_ARM_MODEL = "lagrange"
+"""The arm model of a system that names none: the momentum-conserving one that the FE model
+follows (docs/analytical.md, "The two arm models"; docs/fe.md). ``"paper"`` is the paper's
+printed Eqs. 18-28, which reproduce its figures but lose angular momentum with web mass."""
 
 
 @dataclass(frozen=True)
@@ -49,8 +53,11 @@ class System:
         ``"paper"`` model only: count the still-coiled web mass
         ``m_w (1 - L^2/H^2)`` at ``r_h`` in the hub inertia. The ``"lagrange"`` model
         always counts it (its kinetic energy includes it).
-    arm_model : {"paper", "lagrange"}
-        Equations of motion of the arms (see :mod:`spinweb.core.analytical`).
+    arm_model : {"lagrange", "paper"}
+        Equations of motion of the arms (see :mod:`spinweb.core.analytical`):
+        ``"lagrange"`` (default) conserves angular momentum and energy; ``"paper"`` is the
+        paper's printed equations, which reproduce its figures. Only the analytical model
+        and the sizing searches read it; the budgets, the flywheel and the FE model do not.
     """
 
     hub_mass: float
@@ -62,7 +69,7 @@ class System:
     hub_inertia: float | None = None
     arm_length: float | None = None
     coiled_mass_on_hub: bool = False
-    arm_model: str = "paper"
+    arm_model: str = DEFAULT_ARM_MODEL
     # derived, filled in __post_init__
     H: float = field(init=False, repr=False)
     J_h: float = field(init=False, repr=False)
@@ -157,7 +164,12 @@ class System:
 
 
 def paper_system(**overrides: object) -> System:
-    """The paper's simulated system: S = 100 m, r_h = 6.3 m, m_h = 100 kg, m_w = 122 kg."""
+    """The paper's simulated system: S = 100 m, r_h = 6.3 m, m_h = 100 kg, m_w = 122 kg.
+
+    Its data only: the arm model is the default (``"lagrange"``) unless ``overrides`` name
+    one. The paper's figures were computed with its printed equations, so reproducing them
+    takes ``paper_system(arm_model="paper")``.
+    """
     params: dict[str, object] = {
         "hub_mass": 100.0,
         "hub_radius": 6.3,

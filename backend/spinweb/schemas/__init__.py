@@ -35,7 +35,7 @@ from .sizing import (
     SizingRequest,
     SizingResult,
 )
-from .system import BUDGET_SYSTEM, PAPER_SYSTEM, SystemSpec
+from .system import BUDGET_SYSTEM, PAPER_FIGURE_SYSTEM, PAPER_SYSTEM, SystemSpec
 
 __all__ = [
     "BUDGET_EXAMPLE",
@@ -48,6 +48,7 @@ __all__ = [
     "MAX_SAMPLES",
     "MAX_T_END",
     "MISSION_EXAMPLE",
+    "PAPER_FIGURE_SYSTEM",
     "PAPER_SYSTEM",
     "SIZING_EXAMPLE",
     "TI_6AL_4V",

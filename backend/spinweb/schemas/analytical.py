@@ -6,7 +6,7 @@ from pydantic import ConfigDict, Field
 
 from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
 from .control import ControlSpec
-from .system import PAPER_SYSTEM, SystemSpec
+from .system import PAPER_FIGURE_SYSTEM, SystemSpec
 
 
 class SimulationParams(RequestModel):
@@ -63,22 +63,24 @@ class SimulationFlywheel(RequestModel):
     )
 
 
+# The paper's figures, with its printed arm equations (arm_model "paper") so that they are
+# reproduced; a request that names no arm model gets "lagrange" (docs/analytical.md).
 FIG10_DROOP = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "droop", "torque_max": 126.0, "omega_max": PI_10},
     "simulation": {"t_end": 300.0, "omega_0": None, "initial_length": None, "samples": 1001},
 }
 """Paper Fig. 10: droop control with M_max = 126 N m and omega_max = pi/10 rad/s."""
 
 FIG7_FREE = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "none"},
     "simulation": {"t_end": 300.0, "omega_0": PI_10, "samples": 1001},
 }
 """Paper Fig. 7: no control, from omega_0 = pi/10 rad/s (the hub reverses, the arms coil back)."""
 
 FIG9_SPIN_UP = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "spin_up", "omega_max": PI_10, "ramp_time": 75.0},
     "simulation": {"t_end": 300.0, "samples": 1001},
 }
@@ -108,6 +110,9 @@ Series = list[float | None]
 class SimulateSummary(ResultModel):
     """Scalars of a run; more may be present. null where a value does not exist."""
 
+    arm_model: str | None = Field(
+        None, description="Arm model of the run, 'lagrange' or 'paper' [-]."
+    )
     t_deployed: float | None = Field(
         None, description="First time with L >= 0.95 H [s]; null if never."
     )

@@ -1,4 +1,4 @@
-"""Requests and results of the Fig. 14 search and of mission sizing (design.md §3, §5).
+"""Requests and results of the Fig. 14 search and of mission sizing (docs/sizing.md).
 
 ``POST /api/v1/sizing/torque-power`` and ``spinweb sizing``; ``POST /api/v1/sizing/mission``
 and ``spinweb mission``.
@@ -13,7 +13,7 @@ from pydantic import ConfigDict, Field, model_validator
 
 from .common import Number, RequestModel, ResultModel
 from .flywheel import TI_6AL_4V, MaterialSpec
-from .system import PAPER_SYSTEM, SystemSpec
+from .system import PAPER_FIGURE_SYSTEM, PAPER_SYSTEM, SystemSpec
 
 try:
     from spinweb.core.analytical import MAX_RATE
@@ -26,14 +26,15 @@ GridRate = Annotated[float, Field(strict=True, gt=0, le=MAX_RATE)]
 GridRadius = Annotated[float, Field(strict=True, gt=0)]
 
 SIZING_EXAMPLE = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "omega_max": [0.05, 0.1, 0.2, 0.4, 0.8],
     "hub_radius": [1.0, 2.0, 4.0, 6.3, 8.0],
     "criteria": {"deployed_fraction": 0.95, "omega_fraction": 0.05, "horizon": 2.0},
     "flywheel": {"inertia": 6.26},
     "tolerance": 1e-3,
 }
-"""A Fig. 14 grid on the paper's system with its 6.26 kg m^2 flywheel."""
+"""A Fig. 14 grid on the paper's system with its 6.26 kg m^2 flywheel and its printed arm
+equations (arm_model "paper", as the figure was computed)."""
 
 MISSION_EXAMPLE = {
     "system": PAPER_SYSTEM,
@@ -50,11 +51,12 @@ MISSION_EXAMPLE = {
     "flywheel": {"material": TI_6AL_4V, "radius": 0.4, "safety_factor": 1.3},
     "tolerance": 1e-3,
 }
-"""A deployment within 10 min, 10 N m and 20 kW, a Ti-6Al-4V flywheel of r_f = 0.4 m."""
+"""A deployment within 10 min, 10 N m and 20 kW, a Ti-6Al-4V flywheel of r_f = 0.4 m, on the
+paper's system with the default arm model ("lagrange"): a design question, not a figure."""
 
 
 class CriteriaSpec(RequestModel):
-    """Success test of an arm deployment (design.md §3)."""
+    """Success test of an arm deployment (docs/sizing.md)."""
 
     deployed_fraction: Number = Field(
         0.95,
@@ -116,7 +118,7 @@ class _GridRequest(RequestModel):
     omega_max: list[GridRate] = _grid_field("omega_max (= omega_0)", "rad/s", MAX_RATE)  # type: ignore[assignment]
     hub_radius: list[GridRadius] = _grid_field("the hub radius r_h", "m", None)  # type: ignore[assignment]
     criteria: CriteriaSpec = Field(
-        default_factory=CriteriaSpec, description="Success criteria (design.md §3)."
+        default_factory=CriteriaSpec, description="Success criteria (docs/sizing.md)."
     )
     tolerance: Number = Field(
         1e-3, ge=1e-6, le=0.5, description="Relative bisection tolerance on M_max [-]."
@@ -176,7 +178,7 @@ class SizingResult(ResultModel):
 
     cells: list[SizingCell] = Field(description="One entry per (omega_max, hub_radius).")
     tolerance: float = Field(description="Bisection tolerance [-].")
-    arm_model: str = Field(description="Arm model of the search [-].")
+    arm_model: str = Field(description="Arm model of the search, 'lagrange' or 'paper' [-].")
     wall_time: float = Field(description="Wall time of the search [s].")
     warnings: list[str] = Field(description="Cells not found or not monotone [-].")
 
@@ -250,5 +252,6 @@ class MissionResult(ResultModel):
     recommended: Candidate | None = Field(description="Least-energy feasible design.")
     feasible_count: int = Field(description="Candidates meeting every limit [-].")
     rank_by: str = Field(description="Energy minimised [-].")
+    arm_model: str = Field(description="Arm model of the searches, 'lagrange' or 'paper' [-].")
     wall_time: float = Field(description="Wall time [s].")
     warnings: list[str] = Field(description="Notes (no feasible design, ...) [-].")

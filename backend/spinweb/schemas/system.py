@@ -1,4 +1,4 @@
-"""The physical hub-web system (design.md §2, paper Table 1)."""
+"""The physical hub-web system (paper Table 1; docs/analytical.md)."""
 
 from __future__ import annotations
 
@@ -18,12 +18,18 @@ PAPER_SYSTEM = {
     "arms": 4,
     "arm_length": None,
     "coiled_mass_on_hub": False,
-    "arm_model": "paper",
+    "arm_model": "lagrange",
 }
-"""The system the paper simulates (S = 100 m, r_h = 6.3 m, m_h = 100 kg, m_w = 122 kg)."""
+"""The system the paper simulates (S = 100 m, r_h = 6.3 m, m_h = 100 kg, m_w = 122 kg), with
+the default, momentum-conserving arm model: the paper's data as a user starts from it."""
+
+PAPER_FIGURE_SYSTEM = {**PAPER_SYSTEM, "arm_model": "paper"}
+"""The same system with the paper's printed arm equations: what its Figs. 7-14 were computed
+with, so the presets that reproduce a figure use it."""
 
 BUDGET_SYSTEM = {**PAPER_SYSTEM, "hub_radius": 1.0}
-"""The paper's budget example (S = 100 m, r_h = 1 m), also used for its flywheel example."""
+"""The paper's budget example (S = 100 m, r_h = 1 m), also used for its flywheel example (the
+budgets and the flywheel do not depend on the arm model)."""
 
 
 class SystemSpec(RequestModel):
@@ -63,14 +69,17 @@ class SystemSpec(RequestModel):
         False,
         description=(
             "'paper' arm model only: count the still-coiled web mass m_w (1 - L^2/H^2) at r_h "
-            "in the hub inertia [-] (true/false)."
+            "in the hub inertia [-] (true/false); the 'lagrange' model always counts it."
         ),
     )
     arm_model: Literal["paper", "lagrange"] = Field(
-        "paper",
+        "lagrange",
         description=(
-            "Arm equations of motion [-]: 'paper' (Eqs. 18-28 as printed) or 'lagrange' "
-            "(same kinematics, Lagrange's equations; conserves angular momentum and energy)."
+            "Arm equations of motion [-]: 'lagrange' (default: the paper's kinematics with "
+            "Lagrange's equations; conserves angular momentum and energy, and the FE model "
+            "follows it) or 'paper' (Eqs. 18-28 as printed: reproduces the paper's figures, "
+            "loses angular momentum with web mass). Read by the analytical model and the "
+            "sizing searches; the budgets, the flywheel and the FE model ignore it."
         ),
     )
 

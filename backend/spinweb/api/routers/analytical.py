@@ -24,11 +24,17 @@ router = APIRouter(prefix="/analytical", tags=["analytical"])
 
 EXAMPLES = {
     "fig10_droop": {
-        "summary": "Fig. 10: droop, 126 N m, pi/10 rad/s",
+        "summary": "Fig. 10: droop, 126 N m, pi/10 rad/s (the paper's arm equations)",
         "value": FIG10_DROOP,
     },
-    "fig7_free": {"summary": "Fig. 7: uncontrolled from pi/10 rad/s", "value": FIG7_FREE},
-    "fig9_spin_up": {"summary": "Fig. 9: spin-up to pi/10 over 75 s", "value": FIG9_SPIN_UP},
+    "fig7_free": {
+        "summary": "Fig. 7: uncontrolled from pi/10 rad/s (the paper's arm equations)",
+        "value": FIG7_FREE,
+    },
+    "fig9_spin_up": {
+        "summary": "Fig. 9: spin-up to pi/10 over 75 s (the paper's arm equations)",
+        "value": FIG9_SPIN_UP,
+    },
 }
 
 
@@ -66,6 +72,10 @@ async def simulate(
     ] = "json",
 ) -> Response:
     """Arrays on the uniform grid of `samples` points over [0, t_end], `summary` and `warnings`.
+
+    The arm equations are `system.arm_model`: 'lagrange' unless the body names 'paper' (the
+    paper's printed equations, which the Fig. examples name to reproduce its figures); the
+    result says which in `summary.arm_model`.
 
     The integration runs in a worker thread, so the API keeps answering meanwhile. A run that
     the integrator could not finish still answers 200, with `status` < 0 and `message`.

@@ -38,14 +38,23 @@ def _json(data: dict[str, Any]) -> Response:
 async def torque_power(
     req: Annotated[
         SizingRequest,
-        Body(openapi_examples={"fig14": {"summary": "Fig. 14 grid", "value": SIZING_EXAMPLE}}),
+        Body(
+            openapi_examples={
+                "fig14": {
+                    "summary": "Fig. 14 grid (the paper's arm equations)",
+                    "value": SIZING_EXAMPLE,
+                }
+            }
+        ),
     ],
     settings: SettingsDep,
 ) -> Response:
     """For each cell, the least `M_max` of the droop law (Eq. 7) that deploys the arms by the
-    criteria of design.md §3, found by bracketing and bisection; with t_1, peak powers and
-    energy. Up to `SPINWEB_MAX_SIZING_CELLS` cells answer here; larger grids are refused with
-    422 and run as jobs of kind `sizing`. Runs in worker threads, cells in parallel."""
+    criteria of docs/sizing.md, found by bracketing and bisection; with t_1, peak powers and
+    energy. The runs use `system.arm_model` (default 'lagrange'; the Fig. 14 example names
+    'paper', the model of the paper's figure), reported as `arm_model`. Up to
+    `SPINWEB_MAX_SIZING_CELLS` cells answer here; larger grids are refused with 422 and run
+    as jobs of kind `sizing`. Runs in worker threads, cells in parallel."""
     data = await run_in_threadpool(service.run_sizing, req, max_cells=settings.max_sizing_cells)
     return _json(data)
 
@@ -69,6 +78,7 @@ async def mission(
 ) -> Response:
     """Every candidate is searched as in Fig. 14 with its least flywheel (Eqs. 8-9) and
     checked against the time window, the torque and power limits and the flywheel's burst
-    speed; infeasible ones name their binding limit."""
+    speed; infeasible ones name their binding limit. The arm model is `system.arm_model`
+    (default 'lagrange'), reported as `arm_model`."""
     data = await run_in_threadpool(service.run_mission, req, max_cells=settings.max_sizing_cells)
     return _json(data)
