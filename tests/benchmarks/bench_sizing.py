@@ -25,7 +25,7 @@ from _common import machine  # noqa: E402
 
 
 def scipy_judge(system, omega_max, torque_max, t_max, n_eval=20001):
-    """The design.md §3 verdict from a solve_ivp run sampled on a fine grid."""
+    """The verdict of the success criteria (docs/sizing.md) from a fine-sampled solve_ivp run."""
     from reference.scipy_model import simulate_reference
 
     ctl = {"law": "droop", "torque_max": torque_max, "omega_max": omega_max}
