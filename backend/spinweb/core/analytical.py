@@ -32,7 +32,6 @@ The integrator is a compiled Dormand-Prince 5(4) pair with dense output and even
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -41,10 +40,12 @@ from typing import Any
 import numpy as np
 
 from . import analytical_kernels as K
-from ._json import json_list, json_scalar
 from .control import Control
-from .errors import InvalidInput, finite, positive
+from .errors import InvalidInput, finite
+from .limits import Limit
+from .result import Result, Status
 from .system import System
+from .timegrid import output_grid
 
 MAX_SAMPLES = 100_001  # most output samples of one run
 MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
@@ -87,15 +88,29 @@ STATUS_MESSAGES = {
     K.STATUS_SINGULAR: "Stopped: the equations of motion became singular.",
 }
 
+#: The integrator's status code (the ``code`` of a result) as (status, failure).
+STATUS_OF_CODE: dict[int, tuple[Status, str | None]] = {
+    K.STATUS_OK: (Status.SUCCEEDED, None),
+    K.STATUS_MAX_STEPS: (Status.LIMIT_REACHED, "max_steps"),
+    K.STATUS_STEP_TOO_SMALL: (Status.FAILED, "step_too_small"),
+    K.STATUS_NON_FINITE: (Status.FAILED, "non_finite"),
+    K.STATUS_SINGULAR: (Status.FAILED, "singular"),
+}
+
 
 @dataclass
-class AnalyticalResult:
-    """Outcome of :func:`simulate`, in the manner of scipy's ``OdeResult``.
+class AnalyticalResult(Result):
+    """Outcome of :func:`simulate` (the result contract of :mod:`spinweb.core.result`).
 
     Attributes
     ----------
-    status : int
-        0 reached ``t_end``; negative: stopped early (see ``message``).
+    status : Status
+        ``succeeded`` (reached ``t_end``), ``failed`` or ``limit_reached`` (the step budget).
+    failure : str or None
+        ``non_finite``, ``step_too_small``, ``singular`` or ``max_steps`` when not succeeded.
+    code : int
+        The integrator's status code: 0 reached ``t_end``, negative stopped early (the
+        ``status`` of results before the contract; kept for old clients).
     message : str
         Human-readable account of ``status``.
     series : dict of str to ndarray
@@ -108,39 +123,31 @@ class AnalyticalResult:
         Eq. 5 ratio below 1).
     """
 
-    status: int
+    code: int
     message: str
     series: dict[str, np.ndarray]
     summary: dict[str, Any]
     warnings: list[str] = field(default_factory=list)
     inputs: dict[str, Any] = field(default_factory=dict)
+    status: Status = field(init=False)
+    failure: str | None = field(init=False)
 
-    @property
-    def success(self) -> bool:
-        """True when the integration reached ``t_end``."""
-        return self.status == 0
+    def __post_init__(self) -> None:
+        self.status, self.failure = STATUS_OF_CODE.get(self.code, (Status.FAILED, "non_finite"))
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: the series as lists (non-finite values as None)."""
-        out: dict[str, Any] = {name: json_list(v) for name, v in self.series.items()}
-        out["summary"] = {k: json_scalar(v) for k, v in self.summary.items()}
-        out["warnings"] = list(self.warnings)
-        out["status"] = self.status
-        out["success"] = self.success
-        out["message"] = self.message
-        out["units"] = {name: unit for name, (_, unit) in SERIES.items() if name in self.series}
-        return out
+    def payload(self) -> dict[str, Any]:
+        """The series (arrays), summary, warnings, the old status ``code`` and the units."""
+        return {
+            **self.series,
+            "summary": self.summary,
+            "warnings": list(self.warnings),
+            "code": self.code,
+            "units": {name: unit for name, (_, unit) in SERIES.items() if name in self.series},
+        }
 
-    def to_csv(self) -> str:
-        """The series as CSV: a header row, then one row per sample."""
-        names = list(self.series)
-        buf = io.StringIO()
-        buf.write(",".join(names) + "\n")
-        data = np.column_stack([self.series[n] for n in names]) if names else np.empty((0, 0))
-        for rowv in data:
-            buf.write(",".join("" if not math.isfinite(v) else repr(float(v)) for v in rowv))
-            buf.write("\n")
-        return buf.getvalue()
+    def table(self) -> tuple[dict[str, Any], dict[str, str]]:
+        """The series, one row per sample, with their units."""
+        return dict(self.series), {name: unit for name, (_, unit) in SERIES.items()}
 
 
 def pack_system(
@@ -185,6 +192,19 @@ def initial_state(
     return y0, K.COILED, s0
 
 
+#: The range of each run parameter: the request model (``spinweb.schemas.analytical``) and
+#: :func:`resolve_inputs` both read it.
+LIMITS: dict[str, Limit] = {
+    "simulation.t_end": Limit(gt=0.0, le=MAX_T_END, unit="s"),
+    "simulation.samples": Limit(ge=2, le=MAX_SAMPLES, integer=True),
+    "simulation.rtol": Limit(ge=1e-13, le=1e-3),
+    "simulation.omega_0": Limit(ge=0.0, le=MAX_RATE, unit="rad/s"),
+    "simulation.initial_length": Limit(gt=0.0),
+    "flywheel.inertia": Limit(gt=0.0),
+    "control.omega_max": Limit(le=MAX_RATE, unit="rad/s"),
+}
+
+
 def resolve_inputs(
     system: System,
     control: Control,
@@ -194,35 +214,25 @@ def resolve_inputs(
     samples: int,
     rtol: float,
 ) -> tuple[float, float, float, int, float]:
-    """Validate the run parameters; returns (t_end, omega_0, L_0, samples, rtol)."""
-    t_end = positive("simulation.t_end", t_end)
-    if t_end > MAX_T_END:
-        raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
-    if isinstance(samples, bool) or int(samples) != samples:
-        raise InvalidInput("simulation.samples", "must be an integer")
-    samples = int(samples)
-    if not 2 <= samples <= MAX_SAMPLES:
-        raise InvalidInput("simulation.samples", f"must be between 2 and {MAX_SAMPLES}")
-    rtol = positive("simulation.rtol", rtol)
-    if not 1e-13 <= rtol <= 1e-3:
-        raise InvalidInput("simulation.rtol", "must be between 1e-13 and 1e-3")
-    if control.omega_max is not None and control.omega_max > MAX_RATE:
-        raise InvalidInput("control.omega_max", f"must be at most {MAX_RATE:g} rad/s")
+    """Check the run parameters against :data:`LIMITS` and the rules that need the system
+    (``initial_length`` below ``H``) or the law (the default ``omega_0``); returns
+    (t_end, omega_0, L_0, samples, rtol)."""
+    t_end = LIMITS["simulation.t_end"].check("simulation.t_end", t_end)
+    samples = LIMITS["simulation.samples"].check_int("simulation.samples", samples)
+    rtol = LIMITS["simulation.rtol"].check("simulation.rtol", rtol)
+    if control.omega_max is not None:
+        LIMITS["control.omega_max"].check("control.omega_max", control.omega_max)
     if omega_0 is None:
         omega_0 = control.default_omega_0()
         if omega_0 is None:
             raise InvalidInput(
                 "simulation.omega_0", f"is required for the {control.law!r} control law"
             )
-    omega_0 = finite("simulation.omega_0", omega_0)
-    if omega_0 < 0.0:
-        raise InvalidInput("simulation.omega_0", "must be 0 or greater (the hub spins at +z)")
-    if omega_0 > MAX_RATE:
-        raise InvalidInput("simulation.omega_0", f"must be at most {MAX_RATE:g} rad/s")
+    omega_0 = LIMITS["simulation.omega_0"].check("simulation.omega_0", omega_0)
     if initial_length is None:
         L0 = DEFAULT_INITIAL_FRACTION * system.H
     else:
-        L0 = positive("simulation.initial_length", initial_length)
+        L0 = LIMITS["simulation.initial_length"].check("simulation.initial_length", initial_length)
         if L0 >= system.H:
             raise InvalidInput(
                 "simulation.initial_length",
@@ -273,13 +283,13 @@ def simulate(
         system, control, t_end, omega_0, initial_length, samples, rtol
     )
     if flywheel_inertia is not None:
-        flywheel_inertia = positive("flywheel.inertia", flywheel_inertia)
+        flywheel_inertia = LIMITS["flywheel.inertia"].check("flywheel.inertia", flywheel_inertia)
     if flywheel_omega_0 is not None:
         flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
     P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
     C = control.pack()
     y0, mode0, s0 = initial_state(system, omega_0, L0)
-    t_grid = np.linspace(0.0, t_end, samples)
+    t_grid = output_grid(t_end, samples)
     breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_end), dtype=float)
     atol = tolerance_scales(system, control, omega_0, rtol)
     out = np.full((samples, K.NOUT), np.nan)
@@ -480,7 +490,7 @@ def build_result(
         "t_end": t_end,
     }
     return AnalyticalResult(
-        status=status,
+        code=status,
         message=message,
         series=series,
         summary=summary,

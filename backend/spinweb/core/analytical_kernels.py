@@ -86,7 +86,7 @@ E_STOP = 1  # coiled: L - L_0 -> 0, stowed stop
 E_WRAP = 2  # free: pi/2 - |varphi| -> 0, the arm wraps back onto the hub
 E_RELEASE = 3  # held: s*phi_ddot (coiled eqs, phi_dot = 0) -> 0, unwinding starts
 E_SCHED = 4  # scheduled law: until_fraction*H - L -> 0, torque off
-E_CRIT_W = 5  # criteria mode: |omega_h| - omega_min -> 0, the run fails (design.md §3)
+E_CRIT_W = 5  # criteria mode: |omega_h| - omega_min -> 0, the run fails (docs/design.md §3)
 E_CRIT_L = 6  # criteria mode, after t_1: L - fraction*H -> 0, the run fails
 E_REVERSAL = 7  # omega_h -> 0 (non-terminal)
 E_DEPLOYED = 8  # fraction*H - L -> 0 (non-terminal)
@@ -94,7 +94,7 @@ E_COILBACK = 9  # coiled: dL/dt -> 0 from above, the arm starts winding back (no
 NEV = 10
 N_TERMINAL = 7
 
-# ---- criteria array (the success test of a deployment, design.md §3) ---------------------
+# ---- criteria array (the success test of a deployment, docs/design.md §3) ---------------------
 K_ENABLED = 0  # 1: stop at the verdict
 K_OMEGA_MIN = 1  # |omega_h| must stay above this [rad/s] on [0, horizon t_1]
 K_HORIZON = 2  # the run is judged on [0, K_HORIZON * t_1]
@@ -200,7 +200,7 @@ def hub_inertia_coiled_jit(P, L):
 
 @njit(cache=True, nogil=True)
 def held_inertia_jit(P, L):
-    """Hub inertia with the arms held at the stowed stop (design.md §2)."""
+    """Hub inertia with the arms held at the stowed stop (docs/design.md §2)."""
     r = P[P_RH]
     n = P[P_N]
     a, _b, c = arm_weights_jit(P, L)
@@ -592,7 +592,7 @@ def integrate_jit(
 ):
     """Integrate from t = 0 to t_final through every phase change; fill ``out`` on ``t_grid``.
 
-    With ``K[K_ENABLED]`` the run is judged as design.md §3 says and stops at the verdict:
+    With ``K[K_ENABLED]`` the run is judged as docs/design.md §3 says and stops at the verdict:
     failure when |omega_h| falls to ``K[K_OMEGA_MIN]`` or L falls back below the deployed
     fraction after t_1; success at ``K[K_HORIZON] * t_1``; ``info[I_CRIT]`` holds it.
     Returns the number of output rows written (all of them on success).

@@ -9,11 +9,13 @@ free deployment is ``omega_s1 = omega_s0 J_s0 / J_s1``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import finite
+from .result import Result, Status, fields_table
 from .system import System
 
 
@@ -37,9 +39,24 @@ def kinetic_energy(inertia: float, omega: float) -> float:
     return 0.5 * inertia * omega * omega
 
 
+UNITS = {
+    "inertia_initial": "kg m^2",
+    "inertia_final": "kg m^2",
+    "omega_ratio": "1",
+    "omega_initial": "rad/s",
+    "omega_final": "rad/s",
+    "angular_momentum": "kg m^2/s",
+    "kinetic_energy_initial": "J",
+    "kinetic_energy_final": "J",
+    "energy_to_remove": "J",
+}
+"""Unit of each field of :class:`Budget`."""
+
+
 @dataclass(frozen=True)
-class Budget:
-    """Result of :func:`free_deployment` (SI)."""
+class Budget(Result):
+    """Result (closed form, so always ``succeeded``; the contract of
+    :mod:`spinweb.core.result`) of :func:`free_deployment` (SI)."""
 
     inertia_initial: float  # J_s0 [kg m^2]
     inertia_final: float  # J_s1 [kg m^2]
@@ -51,9 +68,17 @@ class Budget:
     kinetic_energy_final: float  # K_s1 [J]
     energy_to_remove: float  # K_s0 - K_s1 [J]
 
-    def as_dict(self) -> dict[str, float]:
-        """Fields as a plain dict."""
+    status = Status.SUCCEEDED
+    message = "The budgets of a free deployment is computed in closed form."
+    failure = None
+
+    def payload(self) -> dict[str, Any]:
+        """The fields (SI, :data:`UNITS`)."""
         return dict(self.__dict__)
+
+    def table(self) -> tuple[dict[str, Any], dict[str, str]]:
+        """One row: every field with its unit."""
+        return fields_table(self.__dict__, UNITS)
 
 
 def free_deployment(system: System, omega_0: float) -> Budget:

@@ -22,6 +22,8 @@ def finite(name: str, value: object) -> float:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError) as exc:
         raise InvalidInput(name, "must be a number") from exc
+    except OverflowError as exc:  # an integer too large for a float
+        raise InvalidInput(name, "must be a finite number") from exc
     if not math.isfinite(v):
         raise InvalidInput(name, "must be a finite number")
     return v

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from .errors import InvalidInput, finite, positive
+from .result import Result, Status, fields_table
 
 
 @dataclass(frozen=True)
@@ -82,9 +84,26 @@ def power(torque: float, omega: float) -> float:
     return abs(torque) * abs(omega)
 
 
+UNITS = {
+    "omega_allowable": "rad/s",
+    "thickness_min": "m",
+    "thickness": "m",
+    "mass": "kg",
+    "inertia": "kg m^2",
+    "omega_required": "rad/s",
+    "kinetic_energy_flywheel": "J",
+    "kinetic_energy_web": "J",
+    "inertia_web": "kg m^2",
+    "feasible": "",
+    "margin": "1",
+}
+"""Unit of each field of :class:`FlywheelDesign`."""
+
+
 @dataclass(frozen=True)
-class FlywheelDesign:
-    """Result of :func:`size` (SI)."""
+class FlywheelDesign(Result):
+    """Result (closed form, so always ``succeeded``; the contract of
+    :mod:`spinweb.core.result`) of :func:`size` (SI)."""
 
     omega_allowable: float  # [rad/s], Eq. 9 with the safety factor
     thickness_min: float  # [m]
@@ -98,9 +117,17 @@ class FlywheelDesign:
     feasible: bool  # omega_required <= omega_allowable
     margin: float  # omega_allowable / omega_required [-]
 
-    def as_dict(self) -> dict[str, float | bool]:
-        """Fields as a plain dict."""
+    status = Status.SUCCEEDED
+    message = "The flywheel design is computed in closed form."
+    failure = None
+
+    def payload(self) -> dict[str, Any]:
+        """The fields (SI, :data:`UNITS`)."""
         return dict(self.__dict__)
+
+    def table(self) -> tuple[dict[str, Any], dict[str, str]]:
+        """One row: every field with its unit."""
+        return fields_table(self.__dict__, UNITS)
 
 
 def size(

@@ -30,7 +30,9 @@ from typing import Any
 from .budgets import inertia_final
 from .errors import InvalidInput, positive
 from .flywheel import Material, disc_mass, omega_allowable, thickness_min
+from .result import Result, Status, records_csv
 from .sizing import (
+    CELL_UNITS,
     DEFAULT_TOLERANCE,
     Cell,
     Criteria,
@@ -108,9 +110,9 @@ class Candidate:
     flywheel_inertia: float
     flywheel_omega_allowable: float
 
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the cell's fields, the flywheel and the verdict."""
-        d = self.cell.as_dict()
+        d = self.cell.to_dict()
         d.update(
             feasible=self.feasible,
             violations=self.violations,
@@ -123,9 +125,19 @@ class Candidate:
         return d
 
 
+CANDIDATE_UNITS = {
+    **CELL_UNITS,
+    "flywheel_thickness_min": "m",
+    "flywheel_mass": "kg",
+    "flywheel_omega_allowable": "rad/s",
+}
+
+
 @dataclass
-class MissionResult:
-    """All candidates and the recommendation."""
+class MissionResult(Result):
+    """All candidates and the recommendation (the result contract of
+    :mod:`spinweb.core.result`; a mission sizing always ends ``succeeded``: an infeasible
+    mission is an answer, each candidate names its binding limit)."""
 
     candidates: list[Candidate]
     recommended: Candidate | None
@@ -133,18 +145,25 @@ class MissionResult:
     wall_time: float
     arm_model: str  # arm model of the searches, "lagrange" or "paper"
     warnings: list[str] = field(default_factory=list)
+    status: Status = Status.SUCCEEDED
+    message: str = ""
+    failure: str | None = None
 
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
+    def payload(self) -> dict[str, Any]:
+        """Candidates, the recommended one, counts, ranking, arm model and warnings."""
         return {
-            "candidates": [c.as_dict() for c in self.candidates],
-            "recommended": self.recommended.as_dict() if self.recommended else None,
+            "candidates": [c.to_dict() for c in self.candidates],
+            "recommended": self.recommended.to_dict() if self.recommended else None,
             "feasible_count": sum(c.feasible for c in self.candidates),
             "rank_by": self.rank_by,
             "arm_model": self.arm_model,
             "wall_time": self.wall_time,
             "warnings": list(self.warnings),
         }
+
+    def to_csv(self) -> str:
+        """One row per candidate (its scalar fields, with units)."""
+        return records_csv([c.to_dict() for c in self.candidates], CANDIDATE_UNITS)
 
 
 def check_candidate(cell: Cell, mission: Mission, system: System) -> Candidate:
@@ -251,4 +270,5 @@ def size_mission(
         wall_time=search.wall_time,
         warnings=warnings,
         arm_model=search.arm_model,
+        message=f"{len(feasible)} of {len(candidates)} candidates meet every limit",
     )

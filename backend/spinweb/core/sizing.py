@@ -41,6 +41,7 @@ from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive
 from .flywheel import Material, omega_allowable
+from .result import Result, Status, records_csv
 from .sizing_kernels import (
     R_E_HUB,
     R_E_MOTOR,
@@ -165,14 +166,35 @@ class Cell:
     omega_flywheel_peak: float | None
     message: str = ""
 
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
+    def to_dict(self) -> dict[str, Any]:
+        """The cell's fields (JSON-ready: every field is a Python scalar or None)."""
         return dict(self.__dict__)
 
 
+#: Units of a cell's fields (the CSV header names them).
+CELL_UNITS = {
+    "omega_max": "rad/s",
+    "hub_radius": "m",
+    "torque_max": "N m",
+    "t_deployed": "s",
+    "power_hub_peak": "W",
+    "power_flywheel_peak": "W",
+    "power_motor_peak": "W",
+    "energy_hub": "J",
+    "energy_motor": "J",
+    "omega_hub_min": "rad/s",
+    "bracket_low": "N m",
+    "flywheel_inertia": "kg m^2",
+    "omega_flywheel_initial": "rad/s",
+    "omega_flywheel_peak": "rad/s",
+}
+
+
 @dataclass
-class SizingResult:
-    """All cells of a search, row-major over (omega_max, hub_radius)."""
+class SizingResult(Result):
+    """All cells of a search, row-major over (omega_max, hub_radius) (the result contract of
+    :mod:`spinweb.core.result`): ``succeeded``, or ``cancelled`` with the cells searched
+    before the cancel."""
 
     cells: list[Cell]
     tolerance: float
@@ -180,17 +202,24 @@ class SizingResult:
     arm_model: str
     wall_time: float = 0.0
     warnings: list[str] = field(default_factory=list)
+    status: Status = Status.SUCCEEDED
+    message: str = ""
+    failure: str | None = None
 
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
+    def payload(self) -> dict[str, Any]:
+        """Cells, tolerance, criteria, arm model, wall time [s] and warnings."""
         return {
-            "cells": [c.as_dict() for c in self.cells],
+            "cells": [c.to_dict() for c in self.cells],
             "tolerance": self.tolerance,
             "criteria": dict(self.criteria.__dict__),
             "arm_model": self.arm_model,
             "wall_time": self.wall_time,
             "warnings": list(self.warnings),
         }
+
+    def to_csv(self) -> str:
+        """One row per cell (its scalar fields, with units)."""
+        return records_csv([c.to_dict() for c in self.cells], CELL_UNITS)
 
 
 def _none_if_nan(v: float) -> float | None:
@@ -242,6 +271,25 @@ def judge_run(
         float(torque_max), y0, P, C, Kc, t_max, rtol, atol, MAX_JUDGED_STEPS, info
     )
     return OUTCOMES.get(code, "?")
+
+
+def check_axes(
+    system: System, omega_max: Sequence[float], hub_radius: Sequence[float]
+) -> tuple[list[float], list[float], list[System]]:
+    """The grid axes checked (``omega_max[i]`` at most MAX_RATE, every ``hub_radius[j]``
+    below H): (omega_max, hub_radius, the system of each hub radius)."""
+    ws = check_grid("omega_max", omega_max)
+    for i, w in enumerate(ws):
+        if w > MAX_RATE:
+            raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
+    rs = check_grid("hub_radius", hub_radius)
+    systems = []
+    for j, r in enumerate(rs):
+        try:
+            systems.append(cell_system(system, r))
+        except InvalidInput as exc:
+            raise InvalidInput(f"hub_radius[{j}]", exc.rule) from None
+    return ws, rs, systems
 
 
 def search_cell(
@@ -348,7 +396,8 @@ def torque_power_search(
         Threads (default: the machine's cores).
     progress : callable(done, total), optional
     cancel : callable() -> bool, optional
-        Polled between cells; a cancelled search raises ``InterruptedError``.
+        Polled between cells; a cancelled search returns the cells searched so far with
+        ``status = "cancelled"``.
     """
     import time
 
@@ -357,17 +406,7 @@ def torque_power_search(
     tolerance = positive("tolerance", tolerance)
     if not 1e-6 <= tolerance <= 0.5:
         raise InvalidInput("tolerance", "must be between 1e-6 and 0.5")
-    ws = check_grid("omega_max", omega_max)
-    for i, w in enumerate(ws):
-        if w > MAX_RATE:
-            raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
-    rs = check_grid("hub_radius", hub_radius)
-    systems = []
-    for j, r in enumerate(rs):
-        try:
-            systems.append(cell_system(system, r))
-        except InvalidInput as exc:
-            raise InvalidInput(f"hub_radius[{j}]", exc.rule) from None
+    ws, rs, systems = check_axes(system, omega_max, hub_radius)
     jobs = [(i, j) for i in range(len(ws)) for j in range(len(rs))]
     total = len(jobs)
     cells: list[Cell | None] = [None] * total
@@ -398,9 +437,10 @@ def torque_power_search(
                 done += 1
             if progress:
                 progress(done, total)
-    if stop.is_set():
-        raise InterruptedError("the search was cancelled")
     final = [c for c in cells if c is not None]
+    status, message = Status.SUCCEEDED, f"searched {len(final)} cells"
+    if stop.is_set():
+        status, message = Status.CANCELLED, f"cancelled after {len(final)} of {total} cells"
     warnings = [
         f"omega_max = {c.omega_max:g} rad/s, r_h = {c.hub_radius:g} m: {c.message}"
         for c in final
@@ -413,4 +453,6 @@ def torque_power_search(
         arm_model=system.arm_model,
         wall_time=time.perf_counter() - t0,
         warnings=warnings,
+        status=status,
+        message=message,
     )

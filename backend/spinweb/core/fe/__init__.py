@@ -1,4 +1,4 @@
-"""3D explicit finite-element model of the spin deployment of the web (design.md §4).
+"""3D explicit finite-element model of the spin deployment of the web (docs/design.md §4).
 
 Public API
 ----------

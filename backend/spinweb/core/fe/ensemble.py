@@ -12,7 +12,6 @@ deployed, reversed the hub, and so on.
 
 from __future__ import annotations
 
-import math
 import os
 import threading
 from collections.abc import Mapping
@@ -22,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .._json import json_list
-from ..errors import InvalidInput
+from ..limits import Limit
+from ..result import Result, Status, records_csv
+from ..timegrid import output_grid
 from .params import FEParams
 from .results import FEResult
 from .solver import Cancel, Progress, run
@@ -45,38 +45,37 @@ STATISTICS = (
     "alpha_final",
     "nodes_wound_back",
 )
+SUMMARY_UNITS = {
+    "t_deployed": "s",
+    "omega_hub_min": "rad/s",
+    "t_hub_reversal": "s",
+    "torque_peak": "N m",
+    "power_hub_peak": "W",
+    "energy_hub": "J",
+    "corner_radius_final": "m",
+    "taut_fraction_final": "1",
+    "alpha_final": "rad",
+    "nodes_wound_back": "1",
+}
 FLAGS = ("deployed", "hub_reversed")  # share of members for which the summary flag is true
 SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached_nodes")
 
 
+LIMITS = {
+    "members": Limit(ge=1, le=MAX_MEMBERS, integer=True),
+    "perturbation": Limit(gt=0.0, le=MAX_PERTURBATION),
+}
+"""Ranges of the ensemble's own inputs (the request model reads them too)."""
+
+
 def check_members(value: object) -> int:
     """``members`` validated: an integer in 1 .. ``MAX_MEMBERS``."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidInput("members", "must be an integer")
-    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
-        raise InvalidInput("members", "must be an integer")
-    if not 1 <= value <= MAX_MEMBERS:  # exact for ints of any size
-        raise InvalidInput("members", f"must be between 1 and {MAX_MEMBERS}")
-    n = int(value)
-    if not 1 <= n <= MAX_MEMBERS:
-        raise InvalidInput("members", f"must be between 1 and {MAX_MEMBERS}")
-    return n
+    return LIMITS["members"].check_int("members", value)
 
 
 def check_perturbation(value: object) -> float:
     """``perturbation`` validated: finite, in (0, ``MAX_PERTURBATION``]."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidInput("perturbation", "must be a finite number")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise InvalidInput("perturbation", "must be a finite number")
-    if not 0 < value <= MAX_PERTURBATION:  # ints of any size compare exactly
-        rule = f"must be greater than 0 and at most {MAX_PERTURBATION:g}"
-        raise InvalidInput("perturbation", rule)
-    eps = float(value)
-    if not 0.0 < eps <= MAX_PERTURBATION:
-        rule = f"must be greater than 0 and at most {MAX_PERTURBATION:g}"
-        raise InvalidInput("perturbation", rule)
-    return eps
+    return LIMITS["perturbation"].check("perturbation", value)
 
 
 def member_rates(omega_0: float, members: int, perturbation: float) -> list[float]:
@@ -87,11 +86,12 @@ def member_rates(omega_0: float, members: int, perturbation: float) -> list[floa
 
 
 @dataclass
-class EnsembleResult:
-    """Outcome of :func:`run_ensemble`.
+class EnsembleResult(Result):
+    """Outcome of :func:`run_ensemble` (the result contract of :mod:`spinweb.core.result`).
 
-    ``status`` is ``"succeeded"`` when every member reached ``t_end``, ``"cancelled"`` when
-    the ensemble was stopped, else ``"failed"`` (a member's message says why). ``members``
+    ``status`` is ``succeeded`` when every member reached ``t_end``, ``cancelled`` when
+    the ensemble was stopped, else ``failed`` with ``failure = "member_failed"`` (the member's
+    own ``status``, ``failure`` and message are in ``members``). ``members``
     holds each member's ``omega_0``, status, message and summary; ``statistics`` the min,
     median, max and mean of :data:`STATISTICS` over the members that succeeded (``None``
     entries, e.g. no reversal, left out, with their count in ``n``); ``fractions`` the share
@@ -99,42 +99,38 @@ class EnsembleResult:
     each of :data:`SERIES`, one row per member.
     """
 
-    status: str
+    status: Status
     message: str
     members: list[dict[str, Any]]
     statistics: dict[str, dict[str, float | int | None]]
     fractions: dict[str, float | None]
     series: dict[str, np.ndarray]
     inputs: dict[str, Any] = field(default_factory=dict)
+    failure: str | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (non-finite numbers as ``None``)."""
-
-        series: dict[str, Any] = {"t": json_list(self.series["t"])}
-        for k in SERIES:
-            series[k] = [json_list(row) for row in self.series[k]]
+    def payload(self) -> dict[str, Any]:
+        """Members, statistics, fractions, the series (a row per member) and the inputs."""
         return {
-            "status": self.status,
-            "message": self.message,
             "members": self.members,
             "statistics": self.statistics,
             "fractions": self.fractions,
-            "series": series,
+            "series": self.series,
             "inputs": self.inputs,
         }
 
     def to_csv(self) -> str:
         """One row per member: ``member, omega_0, status`` and the :data:`STATISTICS` and
         :data:`FLAGS` of its summary."""
-        cols = ["member", "omega_0", "status", *STATISTICS, *FLAGS]
-        lines = [",".join(cols)]
-        for m in self.members:
-            row = [str(m["member"]), repr(m["omega_0"]), m["status"]]
-            for k in (*STATISTICS, *FLAGS):
-                v = m["summary"].get(k)
-                row.append("" if v is None else str(v))
-            lines.append(",".join(row))
-        return "\n".join(lines) + "\n"
+        rows = [
+            {
+                "member": m["member"],
+                "omega_0": m["omega_0"],
+                "status": m["status"],
+                **{k: m["summary"].get(k) for k in (*STATISTICS, *FLAGS)},
+            }
+            for m in self.members
+        ]
+        return records_csv(rows, {"omega_0": "rad/s", **SUMMARY_UNITS})
 
 
 def _spread(values: list[Any]) -> dict[str, float | int | None]:
@@ -214,7 +210,8 @@ def run_ensemble(
             {
                 "member": k,
                 "omega_0": rates[k],
-                "status": r.status,
+                "status": r.status.value,
+                "failure": r.failure,
                 "message": r.message,
                 "summary": summary,
                 "warnings": list(r.warnings),
@@ -225,7 +222,7 @@ def run_ensemble(
     fractions: dict[str, float | None] = {
         k: (sum(1 for m in ok if m["summary"][k]) / len(ok)) if ok else None for k in FLAGS
     }
-    t = np.linspace(0.0, p.t_end, p.samples)
+    t = output_grid(p.t_end, p.samples)
     series: dict[str, np.ndarray] = {"t": t}
     for key in SERIES:
         rows = np.full((n, p.samples), np.nan)
@@ -234,13 +231,17 @@ def run_ensemble(
             rows[k, : s.shape[0]] = s
         series[key] = rows
     statuses = {m["status"] for m in out_members}
+    failure = None
     if statuses == {"succeeded"}:
-        status, message = "succeeded", f"All {n} members reached t_end."
+        status, message = Status.SUCCEEDED, f"All {n} members reached t_end."
     elif "cancelled" in statuses:
-        status, message = "cancelled", f"Cancelled; {len(ok)} of {n} members had reached t_end."
+        status = Status.CANCELLED
+        message = f"Cancelled; {len(ok)} of {n} members had reached t_end."
     else:
-        bad = next(m for m in out_members if m["status"] == "failed")
-        status = "failed"
+        bad = next(m for m in out_members if m["status"] != "succeeded")
+        status, failure = Status.FAILED, "member_failed"
         message = f"{n - len(ok)} of {n} members failed; member {bad['member']}: {bad['message']}"
     inputs = {**p.as_dict(), "members": n, "perturbation": eps}
-    return EnsembleResult(status, message, out_members, statistics, fractions, series, inputs)
+    return EnsembleResult(
+        status, message, out_members, statistics, fractions, series, inputs, failure
+    )

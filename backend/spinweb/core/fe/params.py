@@ -1,4 +1,4 @@
-"""Inputs of an FE run (the ``params`` of an ``fe`` job, design.md §5) and their validation.
+"""Inputs of an FE run (the ``params`` of an ``fe`` job, docs/design.md §5) and their validation.
 
 Every rule violation raises :class:`~spinweb.core.errors.InvalidInput` naming the field with
 its path (``"mesh_width"``, ``"cable.youngs_modulus"``, ``"simulation.t_end"``, ...).
@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..control import Control
-from ..errors import InvalidInput, finite, non_negative, positive
+from ..errors import InvalidInput
+from ..limits import Limit
 from ..system import System
 
 DEPLOYMENTS = ("one_step", "two_step", "arms")
@@ -29,11 +30,31 @@ DEFAULT_SAMPLES = 1001
 MAX_SAMPLES = 100_001
 MAX_T_END = 1.0e5  # [s]; the job queue bounds the cost with estimate()
 MAX_CELLS = 400  # most grid cells along a side (S / w)
-DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (design.md §4: 40-80)
+DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (docs/design.md §4: 40-80)
 MAX_ARM_ELEMENTS = 2000
 MAX_CFL = 4.0  # > 1 is unstable; allowed only to exercise the instability check
 MAX_MASS_DAMPING = 10.0  # [1/s]; explicit damping needs c dt << 1 (dt ~ 1e-4 s here)
 MAX_CONTACT_FRICTION = 100.0  # beyond this a Coulomb contact is indistinguishable from sticking
+
+#: The range of each scalar FE input: the request model (``spinweb.schemas.fe``) and
+#: :meth:`FEParams.from_dict` both read it.
+LIMITS: dict[str, Limit] = {
+    "simulation.t_end": Limit(gt=0.0, le=MAX_T_END, unit="s"),
+    "simulation.samples": Limit(ge=2, le=MAX_SAMPLES, integer=True),
+    "simulation.omega_0": Limit(ge=0.0),
+    "release_time": Limit(gt=0.0),
+    "mesh_width": Limit(gt=0.0),
+    "cable.youngs_modulus": Limit(gt=0.0),
+    "cable.density": Limit(gt=0.0),
+    "damping": Limit(ge=0.0, lt=1.0),
+    "mass_damping": Limit(ge=0.0, le=MAX_MASS_DAMPING, unit="1/s"),
+    "contact_friction": Limit(ge=0.0, le=MAX_CONTACT_FRICTION),
+    "cfl": Limit(gt=0.0, le=MAX_CFL),
+    "snapshots": Limit(ge=0, le=MAX_SNAPSHOTS, integer=True),
+    "arm_elements": Limit(ge=2, le=MAX_ARM_ELEMENTS, integer=True),
+    "hold_factor": Limit(ge=0.0, le=1e6),
+    "coil_prestrain": Limit(ge=0.0, le=0.01),
+}
 
 _TOP_KEYS = {
     "system",
@@ -96,15 +117,14 @@ def _no_unknown(prefix: str, given: Mapping[str, Any], allowed: set[str]) -> Non
             raise InvalidInput(f"{prefix}{key}", "is not a known field")
 
 
-def _integer(name: str, value: object, lo: int, hi: int) -> int:
-    if isinstance(value, bool):
-        raise InvalidInput(name, "must be an integer")
-    v = finite(name, value)
-    if v != int(v):
-        raise InvalidInput(name, "must be an integer")
-    if not lo <= int(v) <= hi:
-        raise InvalidInput(name, f"must be between {lo} and {hi}")
-    return int(v)
+def _check(name: str, value: object, default: object) -> float:
+    """``value`` (``None``: ``default``) inside :data:`LIMITS` ``[name]``."""
+    return LIMITS[name].check(name, default if value is None else value)
+
+
+def _check_int(name: str, value: object, default: object) -> int:
+    """:func:`_check` for an integer."""
+    return LIMITS[name].check_int(name, default if value is None else value)
 
 
 def _build(cls: type, prefix: str, data: Mapping[str, Any]) -> Any:
@@ -128,7 +148,7 @@ class FEParams:
         Simulated time [s].
     omega_0 : float
         Initial rigid spin of hub and folded web [rad/s] (``simulation.omega_0``; defaults as
-        in design.md §2: ``omega_max`` for droop, 0 for spin_up, required otherwise).
+        in docs/design.md §2: ``omega_max`` for droop, 0 for spin_up, required otherwise).
     samples : int
         Points of the uniform output grid over ``[0, t_end]``.
     deployment : {"one_step", "two_step", "arms"}
@@ -200,7 +220,7 @@ class FEParams:
 
     @classmethod
     def from_dict(cls, params: Mapping[str, Any]) -> FEParams:
-        """Validate a params dict (design.md §5) into :class:`FEParams`."""
+        """Validate a params dict (docs/design.md §5) into :class:`FEParams`."""
         p = _mapping("params", params)
         _no_unknown("", p, _TOP_KEYS)
         if "system" not in p:
@@ -215,18 +235,14 @@ class FEParams:
             raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
         D = defaults(deployment)
 
-        t_end = positive("simulation.t_end", sim.get("t_end", D["simulation"]["t_end"]))
-        if t_end > MAX_T_END:
-            raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
-        samples = _integer(
-            "simulation.samples", sim.get("samples", D["simulation"]["samples"]), 2, MAX_SAMPLES
-        )
+        t_end = _check("simulation.t_end", sim.get("t_end"), D["simulation"]["t_end"])
+        samples = _check_int("simulation.samples", sim.get("samples"), D["simulation"]["samples"])
         w0 = sim.get("omega_0")
         if w0 is None:
             w0 = control.default_omega_0()
         if w0 is None:
             raise InvalidInput("simulation.omega_0", f"is required for the {control.law!r} law")
-        omega_0 = non_negative("simulation.omega_0", w0)
+        omega_0 = LIMITS["simulation.omega_0"].check("simulation.omega_0", w0)
         if sim.get("initial_length") is not None:
             notes.append(
                 "simulation.initial_length is ignored: the FE fold starts with one free "
@@ -245,7 +261,7 @@ class FEParams:
         if deployment == "two_step":
             if release_time is None:
                 raise InvalidInput("release_time", "is required for the two_step deployment")
-            release_time = positive("release_time", release_time)
+            release_time = LIMITS["release_time"].check("release_time", release_time)
             if release_time >= t_end:
                 raise InvalidInput("release_time", "must be before simulation.t_end")
             if initial_state != "folded":
@@ -261,7 +277,7 @@ class FEParams:
             if p.get("release_control") is not None:
                 raise InvalidInput("release_control", "applies to the two_step deployment only")
 
-        mesh_width = positive("mesh_width", p.get("mesh_width", D["mesh_width"]))
+        mesh_width = _check("mesh_width", p.get("mesh_width"), D["mesh_width"])
         if deployment != "arms":
             if system.arms != 4:
                 raise InvalidInput(
@@ -284,47 +300,26 @@ class FEParams:
                 raise InvalidInput("mesh_width", f"gives more than {MAX_CELLS} cells along a side")
         cable = _mapping("cable", p.get("cable") or {})
         _no_unknown("cable.", cable, _CABLE_KEYS)
-        E = positive(
-            "cable.youngs_modulus", cable.get("youngs_modulus", D["cable"]["youngs_modulus"])
+        E = _check(
+            "cable.youngs_modulus", cable.get("youngs_modulus"), D["cable"]["youngs_modulus"]
         )
-        rho = positive("cable.density", cable.get("density", D["cable"]["density"]))
+        rho = _check("cable.density", cable.get("density"), D["cable"]["density"])
         if system.web_mass <= 0.0:
             raise InvalidInput("system.web_mass", "must be greater than 0 for the FE model")
 
-        damping = p.get("damping")
-        damping = non_negative("damping", D["damping"] if damping is None else damping)
-        if damping >= 1.0:
-            raise InvalidInput("damping", "must be below 1 (a fraction of critical damping)")
-        mass_damping = p.get("mass_damping")
-        mass_damping = non_negative(
-            "mass_damping", D["mass_damping"] if mass_damping is None else mass_damping
-        )
-        if mass_damping > MAX_MASS_DAMPING:
-            raise InvalidInput("mass_damping", f"must be at most {MAX_MASS_DAMPING:g} 1/s")
+        damping = _check("damping", p.get("damping"), D["damping"])
+        mass_damping = _check("mass_damping", p.get("mass_damping"), D["mass_damping"])
         # absent: the default; an explicit null: the sticking contact
         friction = p.get("contact_friction", D["contact_friction"])
         if friction is not None:
-            friction = non_negative("contact_friction", friction)
-            if friction > MAX_CONTACT_FRICTION:
-                raise InvalidInput(
-                    "contact_friction",
-                    f"must be at most {MAX_CONTACT_FRICTION:g} (null for sticking contact)",
-                )
-        cfl = positive("cfl", p.get("cfl") or D["cfl"])
-        if cfl > MAX_CFL:
-            raise InvalidInput("cfl", f"must be at most {MAX_CFL:g}")
+            friction = LIMITS["contact_friction"].check("contact_friction", friction)
+        cfl = _check("cfl", p.get("cfl"), D["cfl"])
         if cfl > 1.0:
             notes.append(f"cfl = {cfl:g} > 1 exceeds the stable time step; expect an instability")
-        snapshots = _integer("snapshots", p.get("snapshots", D["snapshots"]), 0, MAX_SNAPSHOTS)
-        arm_elements = _integer(
-            "arm_elements", p.get("arm_elements", D["arm_elements"]), 2, MAX_ARM_ELEMENTS
-        )
-        hold = non_negative("hold_factor", p.get("hold_factor", D["hold_factor"]))
-        if hold > 1e6:
-            raise InvalidInput("hold_factor", "must be at most 1e6")
-        pre = non_negative("coil_prestrain", p.get("coil_prestrain", D["coil_prestrain"]))
-        if pre > 0.01:
-            raise InvalidInput("coil_prestrain", "must be at most 0.01")
+        snapshots = _check_int("snapshots", p.get("snapshots"), D["snapshots"])
+        arm_elements = _check_int("arm_elements", p.get("arm_elements"), D["arm_elements"])
+        hold = _check("hold_factor", p.get("hold_factor"), D["hold_factor"])
+        pre = _check("coil_prestrain", p.get("coil_prestrain"), D["coil_prestrain"])
         return cls(
             system=system,
             control=control,

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import io
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .._json import json_list, json_scalar
+from ..result import Result, Status
 
 #: Output series, in column order, with their units.
 SERIES_UNITS: dict[str, str] = {
@@ -32,7 +30,7 @@ SERIES_UNITS: dict[str, str] = {
     "attached_nodes": "1",
 }
 
-STATUSES = ("succeeded", "failed", "cancelled")
+STATUSES = (Status.SUCCEEDED.value, Status.FAILED.value, Status.CANCELLED.value)
 
 
 @dataclass
@@ -47,12 +45,13 @@ class Snapshots:
 
 
 @dataclass
-class FEResult:
-    """Outcome of :func:`spinweb.core.fe.run`.
+class FEResult(Result):
+    """Outcome of :func:`spinweb.core.fe.run` (the contract of :mod:`spinweb.core.result`).
 
     Attributes
     ----------
-    status : {"succeeded", "failed", "cancelled"}
+    status : Status
+        ``succeeded``, ``failed`` (``failure = "instability"``) or ``cancelled``.
     message : str
     series : dict of str to ndarray
         Time series on the uniform grid (:data:`SERIES_UNITS`); after a failure or a
@@ -69,9 +68,11 @@ class FEResult:
     final_state : dict
         Last state (``x``, ``v`` at ``x^n``, ``flag``, hub ``omega``, ``theta``), float64, for
         restarts and checks; not part of :meth:`to_dict`.
+    failure : str or None
+        What stopped a failed run (``"instability"``).
     """
 
-    status: str
+    status: Status
     message: str
     series: dict[str, np.ndarray]
     summary: dict[str, Any]
@@ -82,41 +83,23 @@ class FEResult:
     elements: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int32))
     inputs: dict[str, Any] = field(default_factory=dict)
     final_state: dict[str, Any] = field(default_factory=dict)
+    failure: str | None = None
 
-    @property
-    def success(self) -> bool:
-        """True when the run reached ``t_end``."""
-        return self.status == "succeeded"
-
-    def to_dict(self, snapshots: bool = True) -> dict[str, Any]:
-        """JSON-ready dict: series as lists (NaN as None), snapshots as nested lists."""
-        out: dict[str, Any] = {
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
-        }
-        out.update({name: json_list(v) for name, v in self.series.items()})
-        out["summary"] = {k: json_scalar(v) for k, v in self.summary.items()}
+    def payload(self) -> dict[str, Any]:
+        """Series (arrays), summary, warnings, units, snapshots (positions rounded to 0.1 mm)
+        and the inputs."""
+        out: dict[str, Any] = dict(self.series)
+        out["summary"] = self.summary
         out["warnings"] = list(self.warnings)
         out["units"] = {k: u for k, u in SERIES_UNITS.items() if k in self.series}
-        if snapshots:
-            pos = np.round(self.snapshots.positions.astype(np.float64), 4)
-            out["snapshots"] = {
-                "times": json_list(self.snapshots.times),
-                "positions": pos.tolist(),
-                "elements": self.elements.astype(int).tolist(),
-            }
-        out["inputs"] = json_scalar(self.inputs)
+        out["snapshots"] = {
+            "times": self.snapshots.times,
+            "positions": np.round(self.snapshots.positions.astype(np.float64), 4),
+            "elements": self.elements.astype(np.int64),
+        }
+        out["inputs"] = self.inputs
         return out
 
-    def to_csv(self) -> str:
-        """The series as CSV: a header row, then one row per sample (empty = not finite)."""
-        names = list(self.series)
-        buf = io.StringIO()
-        buf.write(",".join(names) + "\n")
-        if names:
-            data = np.column_stack([np.asarray(self.series[n], dtype=float) for n in names])
-            for row in data:
-                buf.write(",".join(repr(float(v)) if math.isfinite(v) else "" for v in row))
-                buf.write("\n")
-        return buf.getvalue()
+    def table(self) -> tuple[dict[str, Any], dict[str, str]]:
+        """The series, one row per sample, with their units."""
+        return dict(self.series), SERIES_UNITS

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..control import Control
+from ..result import Status
+from ..timegrid import output_grid
 from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
@@ -292,7 +294,7 @@ def run(
     names = list(SERIES_UNITS)
     S = {k: np.full(n, np.nan) for k in names}
     alpha_arms = np.full(len(full.chains), np.nan)  # each arm's alpha, kept continuous in time
-    t_grid = np.linspace(0.0, p.t_end, n)
+    t_grid = output_grid(p.t_end, n)
     snap_idx = (
         np.unique(np.round(np.linspace(0, n - 1, p.snapshots)).astype(int))
         if p.snapshots > 0
@@ -452,7 +454,10 @@ def run(
         np.stack(snap_pos) if snap_pos else np.zeros((0, full.n_nodes, 3), dtype=np.float32),
     )
     return FEResult(
-        status=status,
+        status=Status(status),
+        # every way this loop fails is an instability of the explicit scheme (the messages
+        # say which sign of it: non-finite motion, a non-finite hub rate, an energy blow-up)
+        failure="instability" if status == Status.FAILED else None,
         message=message,
         series=series,
         summary=summary,
