@@ -1,8 +1,8 @@
 """Pydantic request and response models (units in every field description).
 
-``spinweb.schemas.service`` turns a validated request into a result through ``spinweb.core``;
-the REST API and the CLI share it, and so share one error format
-(:mod:`spinweb.schemas.errors`).
+The models own the types, ranges, defaults and unknown fields of every input; the use cases
+that turn a validated request into a result are :mod:`spinweb.service`. The REST API, the
+CLI and the worker share one error format (:mod:`spinweb.schemas.errors`).
 """
 
 from .analytical import (
@@ -25,7 +25,8 @@ from .control import (
     ScheduledControl,
     SpinUpControl,
 )
-from .errors import RequestInvalid
+from .errors import RequestInvalid, parse
+from .fe import FEEnsembleRequest, FERequest
 from .flywheel import FLYWHEEL_EXAMPLE, TI_6AL_4V, FlywheelRequest, FlywheelResult, MaterialSpec
 from .sizing import (
     MISSION_EXAMPLE,
@@ -56,6 +57,8 @@ __all__ = [
     "BudgetsResult",
     "ControlSpec",
     "DroopControl",
+    "FEEnsembleRequest",
+    "FERequest",
     "FlywheelRequest",
     "FlywheelResult",
     "MaterialSpec",
@@ -73,4 +76,5 @@ __all__ = [
     "SizingResult",
     "SpinUpControl",
     "SystemSpec",
+    "parse",
 ]

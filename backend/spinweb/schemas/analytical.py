@@ -4,7 +4,18 @@ from __future__ import annotations
 
 from pydantic import ConfigDict, Field
 
-from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
+from spinweb.core.analytical import DEFAULT_RTOL, LIMITS, MAX_RATE
+
+from .common import (
+    MAX_SAMPLES,
+    MAX_T_END,
+    PI_10,
+    Integer,
+    Number,
+    RequestModel,
+    ResultModel,
+    ResultStatus,
+)
 from .control import ControlSpec
 from .system import PAPER_FIGURE_SYSTEM, SystemSpec
 
@@ -13,37 +24,34 @@ class SimulationParams(RequestModel):
     """Time span, initial state and output grid of one analytical run."""
 
     t_end: Number = Field(
-        gt=0,
-        le=MAX_T_END,
+        **LIMITS["simulation.t_end"].bounds(),
         description=f"Simulated time [s], in (0, {MAX_T_END:g}].",
         examples=[300.0],
     )
     omega_0: Number | None = Field(
         None,
-        ge=0,
+        **LIMITS["simulation.omega_0"].bounds(),
         description=(
-            "Initial hub rate omega_h(0) [rad/s], >= 0; null: omega_max for 'droop', 0 for "
-            "'spin_up', required for 'none' and 'scheduled'."
+            f"Initial hub rate omega_h(0) [rad/s], 0 to {MAX_RATE:g}; null: omega_max for "
+            "'droop', 0 for 'spin_up', required for 'none' and 'scheduled'."
         ),
         examples=[None],
     )
     initial_length: Number | None = Field(
         None,
-        gt=0,
+        **LIMITS["simulation.initial_length"].bounds(),
         description="Deployed arm length at t = 0, L_0 [m], in (0, H); null: 0.01 H.",
         examples=[None],
     )
     samples: Integer = Field(
         1001,
-        ge=2,
-        le=MAX_SAMPLES,
+        **LIMITS["simulation.samples"].bounds(),
         description=f"Points of the uniform output grid over [0, t_end] [-], 2 to {MAX_SAMPLES}.",
         examples=[1001],
     )
     rtol: Number = Field(
-        1e-9,
-        ge=1e-13,
-        le=1e-3,
+        DEFAULT_RTOL,
+        **LIMITS["simulation.rtol"].bounds(),
         description="Relative tolerance of the adaptive integrator [-], 1e-13 to 1e-3.",
     )
 
@@ -52,7 +60,9 @@ class SimulationFlywheel(RequestModel):
     """A counter-rotating flywheel driven by the hub motor (+M on the hub, -M on the disc)."""
 
     inertia: Number = Field(
-        gt=0, description="Flywheel moment of inertia J_f [kg m^2], > 0.", examples=[6.26]
+        **LIMITS["flywheel.inertia"].bounds(),
+        description="Flywheel moment of inertia J_f [kg m^2], > 0.",
+        examples=[6.26],
     )
     omega_0: Number | None = Field(
         None,
@@ -171,7 +181,20 @@ class SimulateResult(ResultModel):
         default_factory=list,
         description="Model warnings [-]: slack arm, hub reversal, coil-back, Eq. 5 ratio < 1.",
     )
-    status: int = Field(description="Integrator status [-]: 0 reached t_end, < 0 failed.")
-    success: bool | None = Field(None, description="True when the run reached t_end [-].")
+    status: ResultStatus = Field(
+        description="How the run ended [-]: 'succeeded' (reached t_end), 'failed' or "
+        "'limit_reached' (the step budget SPINWEB_MAX_STEPS)."
+    )
+    failure: str | None = Field(
+        None,
+        description="What stopped a run that did not succeed [-]: 'non_finite', "
+        "'step_too_small', 'singular' or 'max_steps'; null on success.",
+    )
+    code: int = Field(
+        description="The integrator's status code [-]: 0 reached t_end, < 0 stopped early "
+        "(-1 max_steps, -2 step_too_small, -3 non_finite, -4 singular); the 'status' of "
+        "results before 0.2, kept for old clients."
+    )
+    success: bool = Field(description="True when the run reached t_end [-].")
     message: str = Field("", description="Integrator message [-].")
     units: dict[str, str] | None = Field(None, description="Unit of each series [-].")

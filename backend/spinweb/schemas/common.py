@@ -3,19 +3,28 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-try:  # the numeric core owns the limits; these fallbacks equal its values
-    from spinweb.core.analytical import MAX_SAMPLES, MAX_T_END
-except ImportError:  # pragma: no cover - only while core.analytical is not there
-    MAX_SAMPLES = 100_001
-    MAX_T_END = 1.0e6
+from spinweb.core.analytical import MAX_SAMPLES, MAX_T_END
+from spinweb.core.result import Status
 
-#: Hard limits of a simulation request (the settings can only tighten them).
-MAX_SAMPLES = int(MAX_SAMPLES)
-MAX_T_END = float(MAX_T_END)
+# MAX_SAMPLES, MAX_T_END: the hard limits of a simulation request (the settings can only
+# tighten them), owned by the numeric core.
+ResultStatus = Literal[tuple(s.value for s in Status)]  # type: ignore[valid-type]
+"""The ``status`` of every result (:class:`spinweb.core.result.Status`)."""
+
+__all__ = [
+    "MAX_SAMPLES",
+    "MAX_T_END",
+    "PI_10",
+    "Integer",
+    "Number",
+    "RequestModel",
+    "ResultModel",
+    "ResultStatus",
+]
 
 #: Paper's example rate, pi/10 rad/s (3 rpm).
 PI_10 = math.pi / 10.0

@@ -1,4 +1,4 @@
-"""Hub control laws (design.md §2), a union discriminated by ``law``.
+"""Hub control laws (docs/design.md §2), a union discriminated by ``law``.
 
 Each law takes its own parameters only; an unknown ``law`` or a parameter of another law is
 an error (422) that names the field.

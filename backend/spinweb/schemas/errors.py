@@ -10,9 +10,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, TypeVar, overload
+
+from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from .control import LAWS
+
+M = TypeVar("M", bound=BaseModel)
+
+# the tags of the discriminated unions, by the field that holds the union ("": the body)
+_UNION_TAGS: dict[str, tuple[str, ...]] = {
+    "control": LAWS,
+    "release_control": LAWS,
+}
+
+
+def union_tags(parent: str, tags: tuple[str, ...]) -> None:
+    """Declare the tags of a discriminated union held by the field ``parent`` ("": the body
+    itself), so that :func:`normalize` takes them out of the error paths."""
+    _UNION_TAGS[parent] = tags
+
 
 Loc = tuple[str | int, ...]
 
@@ -44,12 +61,39 @@ def from_invalid_input(exc: Exception, prefix: Loc = ()) -> RequestInvalid:
     return RequestInvalid([error(loc, rule)])
 
 
+@overload
+def parse(model: type[M], data: Any) -> M: ...
+@overload
+def parse(model: TypeAdapter[Any], data: Any) -> Any: ...
+def parse(model: Any, data: Any) -> Any:
+    """Validate ``data`` (decoded JSON) against a model or a type adapter; errors as
+    :class:`RequestInvalid` in the shared shape."""
+    try:
+        if isinstance(model, TypeAdapter):
+            return model.validate_python(data)
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise RequestInvalid(normalize(exc.errors(include_url=False))) from None
+
+
+def _is_tag(loc: list[Any], i: int) -> bool:
+    """``loc[i]`` is the tag pydantic puts in the path of a discriminated union."""
+    if i == len(loc) - 1 or not isinstance(loc[i], str):
+        return False
+    parent = loc[i - 1] if i > 0 else ""
+    if parent == "body" and i == 1:  # FastAPI's prefix: the body itself holds the union
+        parent = ""
+    return loc[i] in _UNION_TAGS.get(str(parent), ())
+
+
 def normalize(errors: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Pydantic (or FastAPI) validation errors in the shared shape.
 
     - the tag that pydantic puts in the path of a discriminated union
-      (``control.droop.torque_max``) is removed: ``control.torque_max``;
-    - an unknown or missing ``law`` is reported at ``control.law``;
+      (``control.droop.torque_max``, ``fe.params.mesh_width`` in a job body) is removed:
+      ``control.torque_max``, ``params.mesh_width``;
+    - an unknown or missing tag is reported at the discriminator (``control.law``,
+      ``kind``);
     - ``input`` and ``url`` are dropped, ``ctx`` is made JSON-safe.
     """
     out = []
@@ -58,9 +102,8 @@ def normalize(errors: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         typ = str(e.get("type", "value_error"))
         clean: list[str | int] = []
         for i, part in enumerate(loc):
-            if i > 0 and loc[i - 1] == "control" and part in LAWS and i < len(loc) - 1:
-                continue  # the discriminator tag
-            clean.append(part)
+            if not _is_tag(loc, i):
+                clean.append(part)
         if typ in ("union_tag_invalid", "union_tag_not_found"):
             discriminator = (e.get("ctx") or {}).get("discriminator", "'law'")
             clean.append(str(discriminator).strip("'\""))

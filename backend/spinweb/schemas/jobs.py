@@ -1,28 +1,29 @@
-"""Jobs (design.md §5): the request body, the job record as the API shows it, and the check
-of a job's ``params`` by kind before it is queued.
+"""Jobs (docs/design.md, "Jobs"): the request body of each kind, the job record as the API
+shows it.
 
-``fe`` params are checked by :meth:`spinweb.core.fe.FEParams.from_dict` and sized with
-:func:`spinweb.core.fe.estimate` (nodes x time steps, against ``SPINWEB_MAX_FE_NODE_STEPS``);
-``sizing`` params are a :class:`~spinweb.schemas.sizing.SizingRequest`. Every error is a
-:class:`~spinweb.schemas.errors.RequestInvalid` whose ``loc`` starts with ``"params"``.
+``POST /api/v1/jobs`` takes :data:`JobCreate`, a union discriminated by ``kind``: an ``fe``
+job's ``params`` are an :class:`~spinweb.schemas.fe.FERequest`, an ``fe_ensemble`` job's an
+:class:`~spinweb.schemas.fe.FEEnsembleRequest`, a ``sizing`` job's a
+:class:`~spinweb.schemas.sizing.SizingRequest`; OpenAPI shows every field of each, and the
+worker validates the stored params again with the same model (:func:`parse_job`). A kind
+is one model here, one service function and one entry of ``spinweb.service.jobs.KINDS``.
 """
 
 from __future__ import annotations
 
-import re
-from typing import Any, Literal
+from datetime import UTC, datetime
+from typing import Annotated, Any, Literal, get_args
 
-from pydantic import ConfigDict, Field
-
-from spinweb.core.errors import InvalidInput
+from pydantic import ConfigDict, Field, PlainSerializer, TypeAdapter, WithJsonSchema
 
 from .common import RequestModel, ResultModel
-from .errors import Loc, RequestInvalid, error, from_invalid_input
-from .service import parse
+from .errors import parse, union_tags
+from .fe import FEEnsembleRequest, FERequest
 from .sizing import SIZING_EXAMPLE, SizingRequest
 
-JobKind = Literal["fe", "fe_ensemble", "sizing"]
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+"""Where a job stands (the job store's statuses are these: ``spinweb.jobs.db``)."""
+JOB_STATUSES: tuple[str, ...] = get_args(JobStatus)
 
 FE_JOB_EXAMPLE: dict[str, Any] = {
     "kind": "fe",
@@ -48,24 +49,67 @@ FE_JOB_EXAMPLE: dict[str, Any] = {
 SIZING_JOB_EXAMPLE: dict[str, Any] = {"kind": "sizing", "params": SIZING_EXAMPLE}
 
 
-class JobCreate(RequestModel):
-    """``POST /api/v1/jobs``: what to run."""
+class FEJob(RequestModel):
+    """An FE deployment (docs/fe.md)."""
 
-    kind: JobKind = Field(
-        description="'fe': an FE deployment (design.md §4); 'fe_ensemble': the same FE "
-        "request run several times with omega_0 perturbed in its ninth digit (the spread of a "
-        "chaotic deployment, docs/fe.md); 'sizing': a Fig. 14 torque and power search over a "
-        "grid of any size (design.md §3) [-]."
-    )
-    params: dict[str, Any] = Field(
-        description="The request of the kind: for 'fe' the FE params (system, control, "
-        "simulation, deployment, release_time, mesh_width, cable, damping, ...), for "
-        "'fe_ensemble' {'fe': FE params, 'members': 1-64 (8), 'perturbation': relative step "
-        "of omega_0 between members, at most 1e-3 (1e-9)}, for 'sizing' the body of POST "
-        "/api/v1/sizing/torque-power. SI units."
-    )
+    kind: Literal["fe"] = Field(description="'fe' [-].")
+    params: FERequest = Field(description="The FE request (SI units).")
 
-    model_config = ConfigDict(json_schema_extra={"examples": [FE_JOB_EXAMPLE, SIZING_JOB_EXAMPLE]})
+    model_config = ConfigDict(json_schema_extra={"examples": [FE_JOB_EXAMPLE]})
+
+
+class FEEnsembleJob(RequestModel):
+    """The same FE request run several times with omega_0 perturbed in its ninth digit: the
+    spread of a chaotic deployment (docs/fe.md)."""
+
+    kind: Literal["fe_ensemble"] = Field(description="'fe_ensemble' [-].")
+    params: FEEnsembleRequest = Field(description="The FE params, members, perturbation.")
+
+
+class SizingJob(RequestModel):
+    """A Fig. 14 torque and power search over a grid of any size (docs/sizing.md)."""
+
+    kind: Literal["sizing"] = Field(description="'sizing' [-].")
+    params: SizingRequest = Field(description="The body of POST /api/v1/sizing/torque-power.")
+
+    model_config = ConfigDict(json_schema_extra={"examples": [SIZING_JOB_EXAMPLE]})
+
+
+JOB_MODELS = (FEJob, FEEnsembleJob, SizingJob)
+"""One model per job kind; a new kind is a new model here."""
+
+JOB_KINDS: tuple[str, ...] = tuple(
+    get_args(m.model_fields["kind"].annotation)[0] for m in JOB_MODELS
+)
+JobKind = Literal[JOB_KINDS]  # type: ignore[valid-type]
+"""The kinds of job (the job store's kinds are these: ``spinweb.jobs.db``)."""
+union_tags("", JOB_KINDS)
+
+JobCreate = Annotated[
+    FEJob | FEEnsembleJob | SizingJob,
+    Field(discriminator="kind", description="What to run: 'kind' and its 'params'."),
+]
+"""``POST /api/v1/jobs``: what to run."""
+
+_JOB_ADAPTER: TypeAdapter[Any] = TypeAdapter(JobCreate)
+
+
+def parse_job(data: Any) -> FEJob | FEEnsembleJob | SizingJob:
+    """A job body validated (errors as :class:`~spinweb.schemas.errors.RequestInvalid`)."""
+    return parse(_JOB_ADAPTER, data)
+
+
+def iso_time(t: datetime) -> str:
+    """A stored (naive UTC) time as ISO 8601 with ``Z``."""
+    return t.replace(tzinfo=UTC).isoformat().replace("+00:00", "Z")
+
+
+Time = Annotated[
+    datetime,
+    PlainSerializer(iso_time, return_type=str),
+    WithJsonSchema({"type": "string", "format": "date-time"}),
+]
+"""A stored (naive UTC) time, written as ISO 8601 with ``Z``."""
 
 
 class JobCreated(ResultModel):
@@ -76,17 +120,18 @@ class JobCreated(ResultModel):
 
 
 class JobInfo(ResultModel):
-    """A job as ``GET /api/v1/jobs/{id}`` shows it (times are ISO 8601 UTC)."""
+    """A job as ``GET /api/v1/jobs/{id}`` shows it (times are ISO 8601 UTC); built from the
+    job store's record with ``JobInfo.model_validate(view)``."""
 
     id: str = Field(description="Job id [-].")
     kind: JobKind = Field(description="fe, fe_ensemble or sizing [-].")
     status: JobStatus = Field(description="queued, running, succeeded, failed or cancelled [-].")
     progress: float = Field(description="Fraction done, 0 to 1 [-].")
     message: str = Field(description="What the job is doing or how it ended [-].")
-    created_at: str = Field(description="Submitted [ISO 8601 UTC].")
-    started_at: str | None = Field(description="Latest attempt started [ISO 8601 UTC].")
-    finished_at: str | None = Field(description="Ended [ISO 8601 UTC].")
-    heartbeat_at: str | None = Field(description="Last sign of life of its worker [UTC].")
+    created_at: Time = Field(description="Submitted [ISO 8601 UTC].")
+    started_at: Time | None = Field(description="Latest attempt started [ISO 8601 UTC].")
+    finished_at: Time | None = Field(description="Ended [ISO 8601 UTC].")
+    heartbeat_at: Time | None = Field(description="Last sign of life of its worker [UTC].")
     error: str | None = Field(description="Why it failed, naming the limit if one [-].")
     attempts: int = Field(description="Attempts started (a lost worker's job is retried) [-].")
     max_attempts: int = Field(description="Attempts allowed (SPINWEB_JOB_MAX_ATTEMPTS) [-].")
@@ -100,11 +145,15 @@ class JobInfo(ResultModel):
     result_bytes: int | None = Field(description="Size of the stored result [bytes].")
     history: list[dict[str, Any]] = Field(description="Attempts: worker, start, end [-].")
 
+    model_config = ConfigDict(from_attributes=True)
+
 
 class JobDetail(JobInfo):
     """One job with its params."""
 
-    params: dict[str, Any] = Field(description="The params as submitted (sizing: normalised).")
+    params: dict[str, Any] = Field(
+        description="The params as validated: every field, the defaults filled in."
+    )
 
 
 class JobList(ResultModel):
@@ -112,150 +161,3 @@ class JobList(ResultModel):
 
     data: list[JobInfo] = Field(description="Jobs, newest first [-].")
     count: int = Field(description="Jobs matching the filters (all pages) [-].")
-
-
-def _field_loc(field: str) -> Loc:
-    """A core field name (``cable.density``, ``omega_max[2]``) as a path."""
-    out: list[str | int] = []
-    for part in field.split("."):
-        m = re.fullmatch(r"(\w+)\[(\d+)\]", part)
-        if m:
-            out += [m.group(1), int(m.group(2))]
-        elif part:
-            out.append(part)
-    return tuple(out)
-
-
-def _core_error(exc: InvalidInput, prefix: Loc) -> RequestInvalid:
-    loc = (*prefix, *_field_loc(str(exc.field)))
-    return RequestInvalid([error(loc, str(exc.rule))])
-
-
-def check_fe(
-    params: dict[str, Any],
-    max_node_steps: float | None,
-    *,
-    prefix: Loc = ("params",),
-    members: int = 1,
-) -> dict[str, Any]:
-    """Validate FE ``params`` and size them; returns :func:`spinweb.core.fe.estimate` (for an
-    ensemble of ``members`` runs: node-steps and wall time of all of them, and ``members``)."""
-    from spinweb.core import fe
-
-    try:
-        p = fe.FEParams.from_dict(params)
-        est = fe.estimate(p)
-    except InvalidInput as exc:
-        raise _core_error(exc, prefix) from None
-    except (ArithmeticError, ValueError, MemoryError) as exc:
-        raise RequestInvalid(
-            [error(prefix, f"the FE problem cannot be built ({type(exc).__name__}: {exc})")]
-        ) from None
-    est = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in est.items()}
-    what = "the FE problem"
-    if members > 1:
-        est["members"] = members
-        est["node_steps"] *= members
-        est["element_steps"] *= members
-        est["wall_time_estimate"] *= members
-        what = f"the FE ensemble ({members} members)"
-    if max_node_steps is not None and est["node_steps"] > max_node_steps:
-        raise RequestInvalid(
-            [
-                error(
-                    prefix,
-                    f"{what} is too large: {est['nodes']} nodes x {est['steps']} time "
-                    f"steps{f' x {members} members' if members > 1 else ''} = "
-                    f"{est['node_steps']:.3g} node-steps (about "
-                    f"{est['wall_time_estimate']:.3g} s), more than the limit "
-                    f"SPINWEB_MAX_FE_NODE_STEPS = {max_node_steps:.3g}; use a coarser "
-                    "mesh_width, a shorter simulation.t_end or fewer simulation.samples"
-                    f"{' or fewer members' if members > 1 else ''}",
-                    "too_large",
-                    limit=max_node_steps,
-                    estimate=est,
-                )
-            ]
-        )
-    return est
-
-
-ENSEMBLE_KEYS = ("fe", "members", "perturbation")
-
-
-def check_fe_ensemble(
-    params: dict[str, Any], max_node_steps: float | None
-) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Validate ``fe_ensemble`` params ``{"fe": <fe params>, "members", "perturbation"}``;
-    (params with the defaults filled in, estimate of the whole ensemble)."""
-    from spinweb.core.fe import ensemble
-
-    extra = [k for k in params if k not in ENSEMBLE_KEYS]
-    if extra:
-        raise RequestInvalid(
-            [error(("params", extra[0]), "Extra inputs are not permitted", "extra_forbidden")]
-        )
-    fe_params = params.get("fe")
-    if not isinstance(fe_params, dict):
-        raise RequestInvalid(
-            [error(("params", "fe"), "must be an object: the FE params of every member")]
-        )
-    try:
-        members = ensemble.check_members(params.get("members", ensemble.DEFAULT_MEMBERS))
-        eps = ensemble.check_perturbation(params.get("perturbation", ensemble.DEFAULT_PERTURBATION))
-    except InvalidInput as exc:
-        raise _core_error(exc, ("params",)) from None
-    est = check_fe(fe_params, max_node_steps, prefix=("params", "fe"), members=members)
-    return {"fe": fe_params, "members": members, "perturbation": eps}, est
-
-
-def check_sizing(params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Validate sizing ``params``; (normalised params, estimate ``{"cells": n}``)."""
-    from spinweb.core.sizing import Criteria, FlywheelSpec, cell_system
-
-    try:
-        req = parse(SizingRequest, params)
-    except RequestInvalid as exc:
-        raise RequestInvalid([{**e, "loc": ["params", *e["loc"]]} for e in exc.errors]) from None
-    try:
-        system = req.system.to_core()
-    except InvalidInput as exc:
-        raise from_invalid_input(exc, ("params", "system")) from None
-    for i, r in enumerate(req.hub_radius):
-        try:
-            cell_system(system, r)
-        except InvalidInput as exc:
-            raise RequestInvalid([error(("params", "hub_radius", i), str(exc.rule))]) from None
-    try:
-        Criteria(**req.criteria.model_dump())
-    except InvalidInput as exc:
-        raise _core_error(exc, ("params",)) from None
-    fw = req.flywheel
-    try:
-        FlywheelSpec(
-            inertia=fw.inertia,
-            material=fw.material.to_core() if fw.material is not None else None,
-            radius=fw.radius,
-            safety_factor=fw.safety_factor,
-            omega_web_final=fw.omega_web_final,
-        )
-    except InvalidInput as exc:
-        field = str(exc.field)
-        prefix: Loc = ("params",) if field.startswith("flywheel") else ("params", "flywheel")
-        raise _core_error(exc, prefix) from None
-    return req.model_dump(mode="json"), {"cells": req.cells}
-
-
-def check_job(
-    kind: str, params: dict[str, Any], *, max_fe_node_steps: float | None = None
-) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Validate a job's params: (params to store, estimate); :class:`RequestInvalid` else."""
-    if kind == "fe":
-        return params, check_fe(params, max_fe_node_steps)
-    if kind == "fe_ensemble":
-        return check_fe_ensemble(params, max_fe_node_steps)
-    if kind == "sizing":
-        return check_sizing(params)
-    raise RequestInvalid(
-        [error(("kind",), "Input should be 'fe', 'fe_ensemble' or 'sizing'", "literal_error")]
-    )

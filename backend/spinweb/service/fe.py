@@ -1,0 +1,98 @@
+"""Use cases of the FE model: one run (jobs of kind ``fe``, ``spinweb fe``), an ensemble
+(kind ``fe_ensemble``, ``spinweb fe --ensemble``) and the size of either before it runs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from spinweb.core import fe as core_fe
+from spinweb.core.fe import EnsembleResult, FEParams, FEResult
+from spinweb.schemas.errors import Loc, RequestInvalid, error
+from spinweb.schemas.fe import FEEnsembleRequest, FERequest
+
+from .errors import reported
+
+
+def fe_params(req: FERequest, prefix: Loc = ()) -> FEParams:
+    """The core's :class:`FEParams` of a validated request: the rules across fields (an even
+    number of cells, four arms for a web, ``release_time`` before ``t_end``) checked by the
+    core, errors under ``prefix``."""
+    with reported(prefix):
+        return FEParams.from_dict(req.to_params())
+
+
+def estimate_fe(
+    req: FERequest,
+    max_node_steps: float | None = None,
+    *,
+    prefix: Loc = (),
+    members: int = 1,
+) -> dict[str, Any]:
+    """Nodes, elements, steps, node-steps and the wall-time estimate [s] of a run (of an
+    ensemble of ``members`` runs: of all of them, and ``members``); 422 at ``prefix`` when
+    it is larger than ``max_node_steps`` (``SPINWEB_MAX_FE_NODE_STEPS``)."""
+    p = fe_params(req, prefix)
+    try:
+        est = core_fe.estimate(p)
+    except (ArithmeticError, ValueError, MemoryError) as exc:
+        raise RequestInvalid(
+            [error(prefix, f"the FE problem cannot be built ({type(exc).__name__}: {exc})")]
+        ) from None
+    est = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in est.items()}
+    what = "the FE problem"
+    if members > 1:
+        est["members"] = members
+        est["node_steps"] *= members
+        est["element_steps"] *= members
+        est["wall_time_estimate"] *= members
+        what = f"the FE ensemble ({members} members)"
+    if max_node_steps is not None and est["node_steps"] > max_node_steps:
+        raise RequestInvalid(
+            [
+                error(
+                    prefix,
+                    f"{what} is too large: {est['nodes']} nodes x {est['steps']} time "
+                    f"steps{f' x {members} members' if members > 1 else ''} = "
+                    f"{est['node_steps']:.3g} node-steps (about "
+                    f"{est['wall_time_estimate']:.3g} s), more than the limit "
+                    f"SPINWEB_MAX_FE_NODE_STEPS = {max_node_steps:.3g}; use a coarser "
+                    "mesh_width, a shorter simulation.t_end or fewer simulation.samples"
+                    f"{' or fewer members' if members > 1 else ''}",
+                    "too_large",
+                    limit=max_node_steps,
+                    estimate=est,
+                )
+            ]
+        )
+    return est
+
+
+def estimate_fe_ensemble(
+    req: FEEnsembleRequest, max_node_steps: float | None = None
+) -> dict[str, Any]:
+    """:func:`estimate_fe` of all the members of an ensemble together."""
+    return estimate_fe(req.fe, max_node_steps, prefix=("fe",), members=req.members)
+
+
+def fe(req: FERequest, progress: Any = None, cancel: Any = None) -> FEResult:
+    """One FE run; ``progress(fraction, message)``, ``cancel()`` polled between chunks."""
+    return core_fe.run(fe_params(req), progress=progress, cancel=cancel)
+
+
+def fe_ensemble(
+    req: FEEnsembleRequest,
+    *,
+    workers: int | None = None,
+    progress: Any = None,
+    cancel: Any = None,
+) -> EnsembleResult:
+    """The ensemble of ``req.members`` runs with ``omega_0`` perturbed."""
+    with reported():
+        return core_fe.run_ensemble(
+            fe_params(req.fe, ("fe",)),
+            members=req.members,
+            perturbation=req.perturbation,
+            workers=workers,
+            progress=progress,
+            cancel=cancel,
+        )
