@@ -45,16 +45,16 @@ from sqlalchemy.engine import Engine, make_url
 from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
+from spinweb.schemas.jobs import JOB_KINDS, JOB_STATUSES
+from spinweb.schemas.jobs import iso_time as _iso
+
 log = logging.getLogger("spinweb.jobs")
 
-QUEUED = "queued"
-RUNNING = "running"
-SUCCEEDED = "succeeded"
-FAILED = "failed"
-CANCELLED = "cancelled"
-STATUSES = (QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED)
+# the statuses and kinds of the request models, the one place they are defined
+STATUSES = JOB_STATUSES
+QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED = STATUSES
 TERMINAL = frozenset({SUCCEEDED, FAILED, CANCELLED})
-KINDS = ("fe", "fe_ensemble", "sizing")
+KINDS = JOB_KINDS
 
 
 def utcnow() -> datetime:
@@ -144,6 +144,11 @@ class JobView:
     @property
     def terminal(self) -> bool:
         return self.status in TERMINAL
+
+    @property
+    def result_available(self) -> bool:
+        """A finished job with a stored result (``GET .../result`` answers 200)."""
+        return self.result_bytes is not None and self.terminal
 
 
 @dataclass(frozen=True)
@@ -555,10 +560,6 @@ class JobStore:
         else:
             hist.append({"event": what, "at": _iso(utcnow())})
         job.history = hist
-
-
-def _iso(t: datetime) -> str:
-    return t.replace(tzinfo=UTC).isoformat().replace("+00:00", "Z")
 
 
 def iso(t: datetime | None) -> str | None:

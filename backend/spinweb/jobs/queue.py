@@ -9,20 +9,21 @@
 Huey delivers a message at most once and keeps no result here (``results=False``): the job
 record in the database is the truth (:mod:`spinweb.jobs.db`), the message only says "run job
 <id>". What makes the queue lose nothing is on top: the claim, the heartbeats, the reaper and
-the sweep that enqueues again a queued job whose message is gone (:mod:`spinweb.jobs.tasks`).
+the sweep that enqueues again a queued job whose message is gone (:mod:`spinweb.jobs.submit`,
+:mod:`spinweb.jobs.maintenance`). The one task is registered by the composition root,
+:mod:`spinweb.jobs.backend`.
 """
 
 from __future__ import annotations
 
-import threading
+from collections.abc import Callable
 from pathlib import Path
 
 from huey import Huey, RedisHuey, SqliteHuey
 
 QUEUE_NAME = "spinweb"
-
-_cache: dict[str, Huey] = {}
-_lock = threading.Lock()
+TASK_NAME = "spinweb.run_job"
+_WRAPPER_ATTR = "_spinweb_run_job"
 
 
 class QueueURLError(ValueError):
@@ -30,7 +31,7 @@ class QueueURLError(ValueError):
 
 
 def make_huey(url: str) -> Huey:
-    """A new Huey instance for ``url`` (its tasks registered by :mod:`spinweb.jobs.tasks`)."""
+    """A new Huey instance for ``url``, no task registered yet (:func:`register`)."""
     if url.startswith("sqlite:///"):
         path = Path(url[len("sqlite:///") :])
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -43,19 +44,20 @@ def make_huey(url: str) -> Huey:
         raise QueueURLError(
             f"SPINWEB_QUEUE_URL {url!r}: use sqlite:///PATH (embedded) or redis://HOST:PORT/DB"
         )
-    from .tasks import register
-
-    register(huey)
     return huey
 
 
-def get_huey(url: str) -> Huey:
-    """The process-wide Huey instance for ``url`` (one per URL)."""
-    with _lock:
-        huey = _cache.get(url)
-        if huey is None:
-            huey = _cache[url] = make_huey(url)
-        return huey
+def register(huey: Huey, run_job: Callable[[str], None]) -> None:
+    """Register the one task, ``run_job(job_id)``, on ``huey`` (the API enqueues it, the
+    workers execute it)."""
+    wrapper = huey.task(name=TASK_NAME)(run_job)
+    setattr(huey, _WRAPPER_ATTR, wrapper)
+
+
+def enqueue(huey: Huey, job_id: str) -> None:
+    """Put "run job ``job_id``" on the queue (the message's id is the job's)."""
+    wrapper = getattr(huey, _WRAPPER_ATTR)
+    huey.enqueue(wrapper.s(job_id, id=job_id))
 
 
 def pending_ids(huey: Huey) -> set[str]:

@@ -24,9 +24,10 @@ from huey.consumer import Consumer
 
 from spinweb.settings import Settings
 
+from .backend import queue_for, set_runner
 from .db import JobStore
-from .queue import get_huey
-from .tasks import Runner, reap, set_runner, sweep
+from .maintenance import reap, sweep
+from .runner import Runner
 
 log = logging.getLogger("spinweb.jobs")
 
@@ -78,8 +79,8 @@ def run_worker(settings: Settings, threads: int = 1) -> int:
     assert settings.database_url and settings.queue_url
     store = JobStore(settings.database_url)
     store.create_tables()
-    huey = get_huey(settings.queue_url)
-    runner = Runner(settings, store=store, huey=huey)
+    huey = queue_for(settings.queue_url)
+    runner = Runner(settings, store, huey)
     set_runner(runner)
     maintenance = Maintenance(settings, store, huey)
     maintenance.start()
@@ -205,7 +206,7 @@ def check(settings: Settings) -> tuple[bool, str]:
     except Exception as exc:
         return False, f"job database not available: {type(exc).__name__}: {exc}"
     try:
-        waiting = get_huey(settings.queue_url).pending_count()
+        waiting = queue_for(settings.queue_url).pending_count()
     except Exception as exc:
         return False, f"queue not available: {type(exc).__name__}: {exc}"
     return True, f"ok: database and queue answer, {waiting} message(s) waiting"
