@@ -69,78 +69,89 @@ def _write(path: str | None, text: str) -> None:
 
 
 def _parse(model: Any, path: str) -> Any:
-    from spinweb.schemas.errors import RequestInvalid, format_error
-    from spinweb.schemas.service import parse
+    from spinweb.schemas import parse
 
-    try:
+    with _reported():
         return parse(model, _read_json(path))
-    except RequestInvalid as exc:
-        raise _InputError([format_error(e) for e in exc.errors]) from None
+
+
+class _reported:
+    """Bad input (:class:`~spinweb.schemas.errors.RequestInvalid`) as ``field.path: rule``
+    lines on stderr and exit code 2."""
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, typ: Any, exc: Any, tb: Any) -> bool:
+        from spinweb.schemas.errors import RequestInvalid, format_error
+
+        if isinstance(exc, RequestInvalid):
+            raise _InputError([format_error(e) for e in exc.errors]) from None
+        return False
+
+
+def _write_result(args: argparse.Namespace, result: Any, indent: bool = False) -> None:
+    """The result's JSON to ``-o`` (or stdout), its CSV to ``--csv`` (where the command has
+    one)."""
+    from spinweb.service import dumps_str
+
+    _write(args.output, dumps_str(result.to_data(), indent=indent))
+    if getattr(args, "csv", None):
+        _write(args.csv, result.to_csv())
+
+
+def _failed(what: str, result: Any) -> int:
+    """Exit code of a result: 0 succeeded, else 1 with its status and message on stderr."""
+    if result.success:
+        return EXIT_OK
+    verb = "was cancelled" if result.status == "cancelled" else f"failed ({result.status})"
+    print(f"error: {what} {verb}: {result.message}", file=sys.stderr)
+    return EXIT_FAILED
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from spinweb import service
     from spinweb.schemas import SimulateRequest
-    from spinweb.schemas.errors import RequestInvalid, format_error
-    from spinweb.schemas.service import dumps, result_dict, simulate
     from spinweb.settings import get_settings
 
     req = _parse(SimulateRequest, args.request)
     settings = get_settings()
-    try:
-        result = simulate(
+    with _reported():
+        result = service.simulate(
             req,
             max_samples=settings.max_samples,
             max_t_end=settings.max_t_end,
             max_steps=settings.max_steps,
         )
-    except RequestInvalid as exc:
-        raise _InputError([format_error(e) for e in exc.errors]) from None
-    _write(args.output, dumps(result_dict(result)))
-    if args.csv:
-        _write(args.csv, result.to_csv())
-    for warning in getattr(result, "warnings", []) or []:
+    _write_result(args, result)
+    for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    if int(result.status) < 0:
-        print(f"error: the integration failed: {result.message}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    return _failed("the integration", result)
 
 
 def _cmd_small(args: argparse.Namespace) -> int:
-    from spinweb.schemas import BudgetsRequest, FlywheelRequest, service
-    from spinweb.schemas.errors import RequestInvalid, format_error
+    from spinweb import service
+    from spinweb.schemas import BudgetsRequest, FlywheelRequest
 
     model, run = {
         "budgets": (BudgetsRequest, service.budgets),
         "flywheel": (FlywheelRequest, service.flywheel),
     }[args.command]
     req = _parse(model, args.request)
-    try:
+    with _reported():
         result = run(req)
-    except RequestInvalid as exc:
-        raise _InputError([format_error(e) for e in exc.errors]) from None
-    _write(args.output, service.dumps(result.model_dump(mode="json"), indent=2))
+    _write_result(args, result, indent=True)
     return EXIT_OK
-
-
-def _cells_csv(cells: list[dict[str, Any]]) -> str:
-    """One row per cell; lists (violations) are left out, None is an empty field."""
-    if not cells:
-        return ""
-    keys = [k for k, v in cells[0].items() if not isinstance(v, list | dict)]
-    lines = [",".join(keys)]
-    for c in cells:
-        lines.append(",".join("" if c.get(k) is None else str(c.get(k)) for k in keys))
-    return "\n".join(lines) + "\n"
 
 
 def _cmd_grid(args: argparse.Namespace) -> int:
     """``spinweb sizing`` and ``spinweb mission``: any grid size, with a progress bar."""
+    from spinweb import service
     from spinweb.progress import ProgressBar
-    from spinweb.schemas import MissionRequest, SizingRequest, service
-    from spinweb.schemas.errors import RequestInvalid, format_error
+    from spinweb.schemas import MissionRequest, SizingRequest
 
     model = SizingRequest if args.command == "sizing" else MissionRequest
+    run = service.sizing if args.command == "sizing" else service.mission
     req = _parse(model, args.request)
     bar = ProgressBar(f"{args.command} {len(req.omega_max)}x{len(req.hub_radius)}")
 
@@ -148,20 +159,12 @@ def _cmd_grid(args: argparse.Namespace) -> int:
         bar.update(done / total, f"{done}/{total} cells")
 
     try:
-        if args.command == "sizing":
-            data = service.run_sizing(req, workers=args.workers, progress=progress)
-            cells = data["cells"]
-        else:
-            data = service.run_mission(req, workers=args.workers, progress=progress)
-            cells = data["candidates"]
-    except RequestInvalid as exc:
-        raise _InputError([format_error(e) for e in exc.errors]) from None
+        with _reported():
+            result = run(req, workers=args.workers, progress=progress)
     finally:
         bar.close()
-    _write(args.output, service.dumps(data, indent=2))
-    if args.csv:
-        _write(args.csv, _cells_csv(cells))
-    for warning in data.get("warnings", []):
+    _write_result(args, result, indent=True)
+    for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     return EXIT_OK
 
@@ -183,63 +186,44 @@ def _run_with_bar(label: str, fn: Callable[[Any, Any], Any]) -> Any:
         bar.close()
 
 
-def _write_result(args: argparse.Namespace, result: Any) -> None:
-    """``result.to_dict()`` as JSON to ``-o`` (or stdout), ``result.to_csv()`` to ``--csv``."""
-    from spinweb.schemas.service import dumps
-
-    _write(args.output, dumps(result.to_dict()))
-    if args.csv:
-        _write(args.csv, result.to_csv())
-
-
 def _cmd_fe(args: argparse.Namespace) -> int:
     """``spinweb fe``: the explicit FE model with a progress bar; Ctrl-C stops it cleanly."""
-    from spinweb.core.errors import InvalidInput
-    from spinweb.core.fe import FEParams, estimate, run
-    from spinweb.schemas.service import dumps
+    from spinweb import service
+    from spinweb.schemas import FEEnsembleRequest, FERequest, parse
 
     data = _read_json(args.request)
     if isinstance(data, dict) and "params" in data and data.get("kind", "fe") == "fe":
         data = data["params"]  # a whole job body
-    try:
-        params = FEParams.from_dict(data)
-        est = estimate(params)
-    except InvalidInput as exc:
-        raise _InputError([f"{exc.field}: {exc.rule}"]) from None
-    if args.estimate:
-        _write(args.output, dumps(est, indent=2))
-        return EXIT_OK
-    if args.ensemble is not None:
-        return _fe_ensemble(args, params)
-    result = _run_with_bar("fe", lambda progress, cancel: run(params, progress, cancel))
+    with _reported():
+        req = parse(FERequest, data)
+        if args.estimate:
+            _write(args.output, service.dumps_str(service.estimate_fe(req), indent=True))
+            return EXIT_OK
+        if args.ensemble is not None:
+            ens = parse(
+                FEEnsembleRequest,
+                {"fe": data, "members": args.ensemble, "perturbation": args.perturbation},
+            )
+            return _fe_ensemble(args, ens)
+        service.fe_params(req)  # the rules across fields, before the progress bar
+    result = _run_with_bar("fe", lambda progress, cancel: service.fe(req, progress, cancel))
     _write_result(args, result)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    if result.status != "succeeded":
-        print(f"error: the FE run {result.status}: {result.message}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    return _failed("the FE run", result)
 
 
-def _fe_ensemble(args: argparse.Namespace, params: Any) -> int:
+def _fe_ensemble(args: argparse.Namespace, req: Any) -> int:
     """``spinweb fe REQ --ensemble N``: the perturbed ensemble, one line per member."""
-    from spinweb.core.errors import InvalidInput
-    from spinweb.core.fe import run_ensemble
+    from spinweb import service
+
+    service.fe_params(req.fe, ("fe",))  # bad input before the progress bar
 
     def go(progress: Any, cancel: Any) -> Any:
-        return run_ensemble(
-            params,
-            members=args.ensemble,
-            perturbation=args.perturbation,
-            workers=args.workers,
-            progress=progress,
-            cancel=cancel,
-        )
+        return service.fe_ensemble(req, workers=args.workers, progress=progress, cancel=cancel)
 
-    try:
+    with _reported():
         result = _run_with_bar("fe ensemble", go)
-    except InvalidInput as exc:
-        raise _InputError([f"{exc.field}: {exc.rule}"]) from None
     _write_result(args, result)
     for m in result.members:
         s = m["summary"]
@@ -255,10 +239,7 @@ def _fe_ensemble(args: argparse.Namespace, params: Any) -> int:
     share = result.fractions.get("deployed")
     if share is not None:
         print(f"deployed in {share:.0%} of the members that ran", file=sys.stderr)
-    if result.status != "succeeded":
-        print(f"error: the ensemble {result.status}: {result.message}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    return _failed("the ensemble", result)
 
 
 class _Stopped(Exception):

@@ -1,4 +1,4 @@
-"""REST API (design.md §5): ``spinweb.api:app``, or :func:`create_app` for custom settings."""
+"""REST API (docs/design.md §5): ``spinweb.api:app``, or :func:`create_app` for custom settings."""
 
 from .main import API_PREFIX, create_app
 

@@ -8,14 +8,8 @@ from fastapi import APIRouter, Body, Query
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from spinweb.schemas import (
-    FIG7_FREE,
-    FIG9_SPIN_UP,
-    FIG10_DROOP,
-    SimulateRequest,
-    SimulateResult,
-    service,
-)
+from spinweb import service
+from spinweb.schemas import FIG7_FREE, FIG9_SPIN_UP, FIG10_DROOP, SimulateRequest, SimulateResult
 from spinweb.settings import Settings
 
 from ..deps import SettingsDep
@@ -51,7 +45,7 @@ def _run(req: SimulateRequest, settings: Settings, fmt: str) -> Response:
             media_type="text/csv",
             headers={"Content-Disposition": 'attachment; filename="simulation.csv"'},
         )
-    return Response(service.dumps(service.result_dict(result)), media_type="application/json")
+    return Response(service.dumps(result.to_data()), media_type="application/json")
 
 
 @router.post(
@@ -78,6 +72,7 @@ async def simulate(
     result says which in `summary.arm_model`.
 
     The integration runs in a worker thread, so the API keeps answering meanwhile. A run that
-    the integrator could not finish still answers 200, with `status` < 0 and `message`.
+    the integrator could not finish still answers 200, with `status` 'failed' or
+    'limit_reached', `failure` (what stopped it), `message` and the samples computed.
     """
     return await run_in_threadpool(_run, req, settings, format)

@@ -5,9 +5,11 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Body
+from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from spinweb.schemas import BUDGET_EXAMPLE, BudgetsRequest, BudgetsResult, service
+from spinweb import service
+from spinweb.schemas import BUDGET_EXAMPLE, BudgetsRequest, BudgetsResult
 
 router = APIRouter(tags=["budgets"])
 
@@ -25,6 +27,7 @@ async def budgets(
             }
         ),
     ],
-) -> BudgetsResult:
+) -> Response:
     """Stowed and deployed inertia, final rate and kinetic energies with no torque."""
-    return await run_in_threadpool(service.budgets, req)
+    result = await run_in_threadpool(service.budgets, req)
+    return Response(service.dumps(result.to_data()), media_type="application/json")

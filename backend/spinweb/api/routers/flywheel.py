@@ -5,9 +5,11 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Body
+from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from spinweb.schemas import FLYWHEEL_EXAMPLE, FlywheelRequest, FlywheelResult, service
+from spinweb import service
+from spinweb.schemas import FLYWHEEL_EXAMPLE, FlywheelRequest, FlywheelResult
 
 router = APIRouter(tags=["flywheel"])
 
@@ -25,9 +27,10 @@ async def flywheel(
             }
         ),
     ],
-) -> FlywheelResult:
+) -> Response:
     """Allowable and required disc spin, least thickness, mass, inertia, energies, feasibility.
 
     The web's inertia is J_s1 (Eq. 4) of `system`; the total angular momentum is zero.
     """
-    return await run_in_threadpool(service.flywheel, req)
+    result = await run_in_threadpool(service.flywheel, req)
+    return Response(service.dumps(result.to_data()), media_type="application/json")

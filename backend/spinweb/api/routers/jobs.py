@@ -1,4 +1,4 @@
-"""``/api/v1/jobs``: the job queue (design.md §5) for FE runs and large sizing grids.
+"""``/api/v1/jobs``: the job queue (docs/design.md, "Jobs") for FE runs and large sizing grids.
 
 The records live in the job database (``SPINWEB_DATABASE_URL``), so any API process answers
 for any job, whichever worker ran it; the messages go to ``SPINWEB_QUEUE_URL``.
@@ -17,9 +17,9 @@ from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request, Res
 from sse_starlette.sse import EventSourceResponse
 from starlette.concurrency import run_in_threadpool
 
-from spinweb.jobs.db import JobStore, JobView, SQLAlchemyError, iso
-from spinweb.jobs.queue import get_huey
-from spinweb.jobs.tasks import submit
+from spinweb.jobs.backend import JobsBackend, open_backend
+from spinweb.jobs.db import JobView, SQLAlchemyError
+from spinweb.jobs.submit import submit
 from spinweb.schemas.errors import RequestInvalid, error
 from spinweb.schemas.jobs import (
     FE_JOB_EXAMPLE,
@@ -31,9 +31,8 @@ from spinweb.schemas.jobs import (
     JobKind,
     JobList,
     JobStatus,
-    check_job,
 )
-from spinweb.settings import Settings
+from spinweb.service import check_job
 
 from ..deps import SettingsDep
 
@@ -44,22 +43,13 @@ EVENTS_POLL = 0.5  # seconds between reads of the record by the event stream
 _lock = threading.Lock()
 
 
-class JobsBackend:
-    """The job store and the queue of an app (made on first use, from its settings)."""
-
-    def __init__(self, settings: Settings) -> None:
-        assert settings.database_url and settings.queue_url
-        self.store = JobStore(settings.database_url)
-        self.huey = get_huey(settings.queue_url)
-
-
 def jobs_backend(request: Request, settings: SettingsDep) -> JobsBackend:
     backend = getattr(request.app.state, "jobs", None)
     if backend is None:
         with _lock:
             backend = getattr(request.app.state, "jobs", None)
             if backend is None:
-                backend = request.app.state.jobs = JobsBackend(settings)
+                backend = request.app.state.jobs = open_backend(settings)
     return backend
 
 
@@ -76,32 +66,6 @@ def _database() -> Iterator[None]:
             status.HTTP_503_SERVICE_UNAVAILABLE,
             detail=f"the job database is not available ({type(exc).__name__}); try again",
         ) from None
-
-
-def _info(job: JobView, detail: bool = False) -> dict[str, Any]:
-    out: dict[str, Any] = {
-        "id": job.id,
-        "kind": job.kind,
-        "status": job.status,
-        "progress": float(job.progress or 0.0),
-        "message": job.message or "",
-        "created_at": iso(job.created_at),
-        "started_at": iso(job.started_at),
-        "finished_at": iso(job.finished_at),
-        "heartbeat_at": iso(job.heartbeat_at),
-        "error": job.error,
-        "attempts": job.attempts,
-        "max_attempts": job.max_attempts,
-        "cancel_requested": bool(job.cancel_requested),
-        "worker": job.worker,
-        "estimate": job.estimate,
-        "result_available": job.result_bytes is not None and job.terminal,
-        "result_bytes": job.result_bytes,
-        "history": list(job.history or []),
-    }
-    if detail:
-        out["params"] = job.params
-    return out
 
 
 def _get(jobs: JobsBackend, job_id: str) -> JobView:
@@ -145,7 +109,7 @@ def create_job(
 
     Limits: at most `SPINWEB_MAX_QUEUED_JOBS` jobs waiting; an `fe` job of at most
     `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate)."""
-    params, estimate = check_job(req.kind, req.params, max_fe_node_steps=settings.max_fe_node_steps)
+    params, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
     with _database():
         job = submit(
             jobs.store,
@@ -191,7 +155,7 @@ def list_jobs(
         rows, count = jobs.store.list(
             statuses=status_ or (), kinds=kind or (), limit=limit, offset=offset
         )
-    return JobList(data=[JobInfo(**_info(j)) for j in rows], count=count)
+    return JobList(data=[JobInfo.model_validate(j) for j in rows], count=count)
 
 
 @router.get(
@@ -202,7 +166,7 @@ def list_jobs(
 )
 def get_job(job_id: str, jobs: JobsDep) -> JobDetail:
     """`status` is queued, running, succeeded, failed or cancelled; `progress` 0 to 1."""
-    return JobDetail(**_info(_get(jobs, job_id), detail=True))
+    return JobDetail.model_validate(_get(jobs, job_id))
 
 
 @router.get(
@@ -226,8 +190,8 @@ def get_result(
         Query(description="json: the whole result; csv: the time series (fe) or the cells."),
     ] = "json",
 ) -> Response:
-    """409 until the job has finished; fe: the simulation result (design.md §5), sizing:
-    `{"cells": [...]}`."""
+    """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`
+    (docs/api.md)."""
     job = _get(jobs, job_id)
     if not job.terminal:
         raise HTTPException(
@@ -301,7 +265,8 @@ async def job_events(job_id: str, request: Request, jobs: JobsDep) -> EventSourc
             if state != last:
                 last = state
                 n += 1
-                yield {"event": "status", "id": str(n), "data": json.dumps(_info(job))}
+                data = JobInfo.model_validate(job).model_dump_json()
+                yield {"event": "status", "id": str(n), "data": data}
             if job.terminal:
                 end = {"id": job.id, "status": job.status, "error": job.error}
                 yield {"event": "end", "id": str(n + 1), "data": json.dumps(end)}

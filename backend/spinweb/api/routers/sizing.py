@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Body
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
+from spinweb import service
+from spinweb.core.result import Result
 from spinweb.schemas import (
     MISSION_EXAMPLE,
     SIZING_EXAMPLE,
@@ -15,7 +17,6 @@ from spinweb.schemas import (
     MissionResult,
     SizingRequest,
     SizingResult,
-    service,
 )
 
 from ..deps import SettingsDep
@@ -25,8 +26,8 @@ router = APIRouter(prefix="/sizing", tags=["sizing"])
 _422 = {422: {"description": "Bad input or too many cells; `loc` names the field."}}
 
 
-def _json(data: dict[str, Any]) -> Response:
-    return Response(service.dumps(data), media_type="application/json")
+def _json(result: Result) -> Response:
+    return Response(service.dumps(result.to_data()), media_type="application/json")
 
 
 @router.post(
@@ -55,7 +56,7 @@ async def torque_power(
     'paper', the model of the paper's figure), reported as `arm_model`. Up to
     `SPINWEB_MAX_SIZING_CELLS` cells answer here; larger grids are refused with 422 and run
     as jobs of kind `sizing`. Runs in worker threads, cells in parallel."""
-    data = await run_in_threadpool(service.run_sizing, req, max_cells=settings.max_sizing_cells)
+    data = await run_in_threadpool(service.sizing, req, max_cells=settings.max_sizing_cells)
     return _json(data)
 
 
@@ -80,5 +81,5 @@ async def mission(
     checked against the time window, the torque and power limits and the flywheel's burst
     speed; infeasible ones name their binding limit. The arm model is `system.arm_model`
     (default 'lagrange'), reported as `arm_model`."""
-    data = await run_in_threadpool(service.run_mission, req, max_cells=settings.max_sizing_cells)
+    data = await run_in_threadpool(service.mission, req, max_cells=settings.max_sizing_cells)
     return _json(data)
