@@ -49,7 +49,7 @@ def test_analytical_examples_present():
 @pytest.mark.parametrize("name", ANALYTICAL)
 def test_analytical_example(tmp_path, name):
     rc, d = run(tmp_path, "simulate", name)
-    assert rc == 0 and d["status"] == 0
+    assert rc == 0 and d["status"] == "succeeded"
     s = d["summary"]
     assert s["arm_model"] == "paper"
     if name == "fig7_uncontrolled.json":

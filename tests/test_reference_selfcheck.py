@@ -49,7 +49,7 @@ def test_lagrange_conserves_momentum_and_energy_over_coil_off() -> None:
 
 
 def test_paper_model_loses_momentum_with_web_mass() -> None:
-    # design.md §2: the printed equations do not conserve angular momentum
+    # docs/design.md §2: the printed equations do not conserve angular momentum
     out = simulate_reference(PAPER, NONE, 30.0, W0, t_eval=np.linspace(0, 30, 31))
     h = out["angular_momentum"]
     assert abs(h[-1] - h[0]) / h[0] > 0.3
@@ -198,7 +198,7 @@ def test_stowed_stop_is_inelastic_and_conserves_momentum() -> None:
 
 
 def test_lagrange_kinetic_energy_matches_kinematics() -> None:
-    """design.md's T, and so the SymPy equations, follow from the arm's kinematics."""
+    """The kinetic energy T of docs/analytical.md, and so the SymPy equations, follow from the arm's kinematics."""
     eqs = lagrange_equations()
     l, L, r, H, m_c, m_w, n = sp.symbols("l L r H m_c m_w n", positive=True)
     w, wa, psi, Ld = sp.symbols("w w_a psi Ld")

@@ -26,7 +26,7 @@ def _run(client, body):
 def test_droop_fig10_deploys(client, droop):
     """Droop, 126 N m, pi/10: the arms deploy (L >= 0.95 H) with omega_h > 0 throughout."""
     d = _run(client, droop)
-    assert d["status"] == 0
+    assert d["status"] == "succeeded"
     for key in SERIES:
         assert len(d[key]) == 1001, key
     assert d["t"][0] == 0.0
@@ -87,7 +87,7 @@ def test_csv(client, droop):
     assert r.status_code == 200
     assert r.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(r.text)))
-    assert rows[0][:3] == ["t", "arm_length", "alpha"]
+    assert rows[0][:3] == ["t [s]", "arm_length [m]", "alpha [rad]"]
     assert len(rows) == 22
     assert float(rows[-1][0]) == pytest.approx(300.0)
 
@@ -119,7 +119,7 @@ def test_default_request_is_lagrange_and_warns_of_the_reversal(client, droop):
     lets the hub turn backwards, and the answer warns with the cause and the remedy."""
     d = _run(client, MINIMAL)
     s = d["summary"]
-    assert d["status"] == 0 and s["arm_model"] == "lagrange"
+    assert d["status"] == "succeeded" and s["arm_model"] == "lagrange"
     assert s["hub_reversed"] is True and s["omega_hub_min"] < -0.05
     (warning,) = [w for w in d["warnings"] if w.startswith("hub reversal")]
     assert "stall torque" in warning and "sizing" in warning

@@ -7,7 +7,8 @@ import json
 import pytest
 from api_helpers import DELETE, body, locs, post_json, post_raw
 
-from spinweb.schemas import BUDGET_EXAMPLE, FIG7_FREE, FIG10_DROOP, FLYWHEEL_EXAMPLE, service
+from spinweb.schemas import BUDGET_EXAMPLE, FIG7_FREE, FIG10_DROOP, FLYWHEEL_EXAMPLE
+from spinweb.service import analytical as service_analytical
 
 SIM = "/api/v1/analytical/simulate"
 BUDGETS = "/api/v1/budgets"
@@ -232,7 +233,7 @@ def test_unexpected_error_is_a_bare_500(client, monkeypatch):
     def boom(*args, **kwargs):
         raise RuntimeError("secret internals")
 
-    monkeypatch.setattr(service, "_core_simulate", boom)
+    monkeypatch.setattr(service_analytical, "core_simulate", boom)
     r = client.post(SIM, json=body(FIG10_DROOP))
     assert r.status_code == 500
     assert r.json() == {"detail": "internal server error"}

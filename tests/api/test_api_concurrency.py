@@ -9,7 +9,8 @@ import time
 import httpx
 from api_helpers import body
 
-from spinweb.schemas import FIG10_DROOP, service
+from spinweb.schemas import FIG10_DROOP
+from spinweb.service import analytical as service_analytical
 
 
 def test_health_answers_while_simulate_runs(app, monkeypatch):
@@ -18,7 +19,7 @@ def test_health_answers_while_simulate_runs(app, monkeypatch):
     Were the simulation run on the event loop, /health could never answer: the health request
     would time out and the simulation would give up waiting.
     """
-    real = service._core_simulate
+    real = service_analytical.core_simulate
     started = threading.Event()
     health_done = threading.Event()
     worker = {}
@@ -30,7 +31,7 @@ def test_health_answers_while_simulate_runs(app, monkeypatch):
         kwargs["samples"] = 11
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(service, "_core_simulate", slow_simulate)
+    monkeypatch.setattr(service_analytical, "core_simulate", slow_simulate)
 
     async def scenario():
         transport = httpx.ASGITransport(app=app)

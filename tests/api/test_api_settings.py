@@ -66,7 +66,7 @@ def test_max_steps_stops_a_run_early():
     client = make_client(create_app(Settings(max_steps=10)))
     r = client.post("/api/v1/analytical/simulate", json=body(FIG10_DROOP))
     assert r.status_code == 200
-    assert r.json()["status"] < 0 and r.json()["message"]
+    assert r.json()["code"] < 0 and r.json()["message"]
 
 
 def test_api_key():

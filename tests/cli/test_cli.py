@@ -49,7 +49,7 @@ def test_simulate_to_stdout(tmp_path, capsys):
     assert cli.main(["simulate", write(tmp_path, short(FIG10_DROOP))]) == 0
     out = capsys.readouterr().out
     d = json.loads(out)
-    assert len(d["t"]) == 51 and d["status"] == 0
+    assert len(d["t"]) == 51 and d["status"] == "succeeded"
     assert d["summary"]["t_deployed"] is not None
     assert "NaN" not in out
 
@@ -61,7 +61,7 @@ def test_simulate_to_files_with_csv(tmp_path, capsys):
     assert capsys.readouterr().out == ""
     d = json.loads(out.read_text())
     rows = list(csv.reader(io.StringIO(table.read_text())))
-    assert rows[0][0] == "t" and len(rows) == 52
+    assert rows[0][0] == "t [s]" and len(rows) == 52
     assert float(rows[-1][0]) == pytest.approx(d["t"][-1])
 
 
@@ -176,12 +176,12 @@ def test_unreadable_and_malformed_files(tmp_path, capsys):
 
 
 def test_unexpected_error_is_exit_1_without_traceback(tmp_path, capsys, monkeypatch):
-    from spinweb.schemas import service
+    from spinweb.service import analytical as service_analytical
 
     def boom(*args, **kwargs):
         raise RuntimeError("kaputt")
 
-    monkeypatch.setattr(service, "_core_simulate", boom)
+    monkeypatch.setattr(service_analytical, "core_simulate", boom)
     assert cli.main(["simulate", write(tmp_path, short(FIG10_DROOP))]) == 1
     err = capsys.readouterr().err
     assert "RuntimeError: kaputt" in err and "Traceback" not in err
@@ -195,7 +195,7 @@ def test_failed_integration_is_exit_1(tmp_path, capsys, monkeypatch):
     try:
         out = tmp_path / "out.json"
         assert cli.main(["simulate", write(tmp_path, short(FIG10_DROOP)), "-o", str(out)]) == 1
-        assert json.loads(out.read_text())["status"] < 0  # the partial result is written
+        assert json.loads(out.read_text())["code"] < 0  # the partial result is written
         assert "integration failed" in capsys.readouterr().err
     finally:
         get_settings.cache_clear()

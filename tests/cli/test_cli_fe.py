@@ -26,7 +26,7 @@ def test_fe_run_writes_json_and_csv(tmp_path, capsys):
     assert d["status"] == "succeeded" and len(d["t"]) == 31
     for key in ("arm_length", "omega_hub", "angular_momentum", "taut_fraction", "snapshots"):
         assert key in d
-    assert csv.read_text().splitlines()[0].startswith("t,arm_length")
+    assert csv.read_text().splitlines()[0].startswith("t [s],arm_length [m]")
     assert "100%" in capsys.readouterr().err  # the progress bar
 
 

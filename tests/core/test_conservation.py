@@ -89,7 +89,7 @@ def test_paper_model_loses_angular_momentum_documented():
     res = simulate(system, Control("none"), t_end=30.0, omega_0=W0, samples=3001)
     h = res.series["angular_momentum"]
     loss = 1.0 - h[-1] / h[0]
-    assert 0.9 < loss < 1.1  # it loses about all of it within 30 s (design.md §2)
+    assert 0.9 < loss < 1.1  # it loses about all of it within 30 s (docs/design.md §2)
     # with the coiled mass counted on the hub the loss is still large
     res2 = simulate(
         paper_system(arm_model="paper", coiled_mass_on_hub=True),

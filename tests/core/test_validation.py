@@ -120,11 +120,11 @@ def test_omega_0_defaults():
 def test_result_serialises():
     res = simulate(paper_system(), Control("none"), t_end=5.0, omega_0=0.3, samples=11)
     d = res.to_dict()
-    assert len(d["t"]) == 11 and d["status"] == 0 and d["success"]
+    assert len(d["t"]) == 11 and d["status"] == "succeeded" and d["success"]
     # the Coriolis ratio is undefined where dL/dt = 0 and comes out as None, not NaN
     assert d["coriolis_ratio"][0] is None
     csv = res.to_csv().splitlines()
-    assert csv[0].startswith("t,arm_length,alpha,omega_hub")
+    assert csv[0].startswith("t [s],arm_length [m],alpha [rad],omega_hub [rad/s]")
     assert len(csv) == 12
 
 

@@ -1,4 +1,4 @@
-"""Point-mass limit: the model must equal classic yo-yo despin (design.md §2)."""
+"""Point-mass limit: the model must equal classic yo-yo despin (docs/design.md §2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Arms-only FE against the analytical model (design.md §2, §4)."""
+"""Arms-only FE against the analytical model (docs/design.md §2, §4)."""
 
 from __future__ import annotations
 

@@ -60,7 +60,7 @@ def test_ensemble_members_statistics_and_threads():
         assert np.array_equal(serial.series["corner_radius"][k], e.series["corner_radius"][k])
     d = e.to_dict()
     assert d["inputs"]["members"] == 3 and len(d["series"]["arm_length"]) == 3
-    assert e.to_csv().splitlines()[0].startswith("member,omega_0,status")
+    assert e.to_csv().splitlines()[0].startswith("member,omega_0 [rad/s],status")
     assert seen and seen[-1] == pytest.approx(1.0) and all(0.0 <= f <= 1.0 for f in seen)
 
 

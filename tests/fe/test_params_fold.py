@@ -211,7 +211,7 @@ def test_result_dict_csv_progress():
     for key in ("t_deployed", "omega_hub_min", "torque_peak", "power_hub_peak", "energy_hub"):
         assert key in d["summary"]
     csv = r.to_csv().splitlines()
-    assert csv[0].startswith("t,arm_length") and len(csv) == 12
+    assert csv[0].startswith("t [s],arm_length [m]") and len(csv) == 12
 
 
 def test_cancel_keeps_series_so_far():

@@ -256,9 +256,9 @@ class Local:
         import warnings
 
         from spinweb.api import create_app
+        from spinweb.jobs.backend import make_queue, set_runner
         from spinweb.jobs.db import JobStore
-        from spinweb.jobs.queue import make_huey
-        from spinweb.jobs.tasks import Runner, set_runner
+        from spinweb.jobs.runner import Runner
         from spinweb.settings import Settings
 
         with warnings.catch_warnings():
@@ -280,8 +280,8 @@ class Local:
         self.client = TestClient(self.app, raise_server_exceptions=False)
         assert self.settings.database_url and self.settings.queue_url
         self.store = JobStore(self.settings.database_url)
-        self.huey = make_huey(self.settings.queue_url)
-        self.runner = Runner(self.settings, store=self.store, huey=self.huey)
+        self.huey = make_queue(self.settings.queue_url)
+        self.runner = Runner(self.settings, self.store, self.huey)
         set_runner(self.runner)
 
     def submit(self, kind: str, params: dict[str, Any]) -> str:
@@ -295,7 +295,7 @@ class Local:
         return dict(r.json())
 
     def close(self) -> None:
-        from spinweb.jobs.tasks import set_runner
+        from spinweb.jobs.backend import set_runner
 
         set_runner(None)
         self.client.close()

@@ -57,7 +57,7 @@ def test_fe_job_queued_running_succeeded_with_json_and_csv(cluster):
     csv = api.http.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"})
     assert csv.status_code == 200 and csv.headers["content-type"].startswith("text/csv")
     lines = csv.text.strip().splitlines()
-    assert lines[0].split(",")[:3] == ["t", "arm_length", "alpha"]
+    assert lines[0].split(",")[:3] == ["t [s]", "arm_length [m]", "alpha [rad]"]
     assert len(lines) == 1 + RUNNING_FE["samples"]
 
 
@@ -76,7 +76,7 @@ def test_sizing_job_queued_running_succeeded_with_json_and_csv(cluster):
         (params["omega_max"][0], params["hub_radius"][1]),
     ]
     rows = api.http.get(f"/api/v1/jobs/{jid}/result?format=csv").text.strip().splitlines()
-    assert len(rows) == 201 and rows[0].startswith("omega_max,hub_radius,found,torque_max")
+    assert len(rows) == 201 and rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]")
 
 
 def test_events_stream_status_and_progress(cluster):

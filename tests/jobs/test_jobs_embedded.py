@@ -1,4 +1,4 @@
-"""The embedded default (design.md §7): ``spinweb serve`` with nothing but a data folder —
+"""The embedded default (docs/design.md §7): ``spinweb serve`` with nothing but a data folder —
 no database server, no broker; a SQLite job database and a SQLite queue in
 ``SPINWEB_DATA_DIR``, local ``spinweb worker`` processes that are restarted when they die,
 and queued jobs that survive a restart of everything."""

@@ -68,19 +68,19 @@ def test_submit_answers_202_with_location_and_queued(local):
         (
             {"kind": "fe_ensemble", "params": {"fe": fe_params(), "members": 0}},
             ["params", "members"],
-            "between 1 and 64",
+            "greater than or equal to 1",
         ),
         (
             {"kind": "fe_ensemble", "params": {"fe": fe_params(), "perturbation": 0.5}},
             ["params", "perturbation"],
-            "at most",
+            "less than or equal to 0.001",
         ),
         (
             {"kind": "fe_ensemble", "params": {"fe": fe_params(mesh_width=3.0)}},
             ["params", "fe", "mesh_width"],
             "even",
         ),
-        ({"kind": "fe_ensemble", "params": {"members": 2}}, ["params", "fe"], "object"),
+        ({"kind": "fe_ensemble", "params": {"members": 2}}, ["params", "fe"], "Field required"),
         (
             {"kind": "fe_ensemble", "params": {"fe": fe_params(), "seed": 1}},
             ["params", "seed"],
@@ -178,7 +178,7 @@ def test_runner_runs_an_fe_ensemble_to_results(local):
     assert [m["member"] for m in res["members"]] == [0, 1, 2]
     assert len(res["series"]["taut_fraction"]) == 3 and len(res["series"]["t"]) == 21
     csv = local.client.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"}).text
-    assert csv.splitlines()[0].startswith("member,omega_0,status") and len(csv.splitlines()) == 4
+    assert csv.splitlines()[0].startswith("member,omega_0 [rad/s],status") and len(csv.splitlines()) == 4
     listed = local.client.get("/api/v1/jobs", params={"kind": "fe_ensemble"}).json()
     assert [j["id"] for j in listed["data"]] == [jid]
 
@@ -196,11 +196,11 @@ def test_runner_runs_fe_and_sizing_to_results(local):
     csv = local.client.get(f"/api/v1/jobs/{fe_id}/result", params={"format": "csv"})
     assert csv.headers["content-type"].startswith("text/csv")
     lines = csv.text.strip().splitlines()
-    assert lines[0].startswith("t,arm_length,") and len(lines) == 22
+    assert lines[0].startswith("t [s],arm_length [m],") and len(lines) == 22
     cells = local.client.get(f"/api/v1/jobs/{sz_id}/result").json()["cells"]
     assert len(cells) == 4 and all(c["found"] for c in cells)
     rows = local.client.get(f"/api/v1/jobs/{sz_id}/result?format=csv").text.splitlines()
-    assert rows[0].startswith("omega_max,hub_radius,found,torque_max") and len(rows) == 5
+    assert rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]") and len(rows) == 5
     # a duplicate message for a finished job runs nothing
     assert local.runner.run(fe_id) is None
     assert local.job(fe_id)["attempts"] == 1
@@ -281,7 +281,7 @@ def test_worker_shutdown_gives_the_running_job_back(local):
 
 
 def test_reaper_retries_then_fails_a_job_without_heartbeat(local):
-    from spinweb.jobs.tasks import reap
+    from spinweb.jobs.maintenance import reap
 
     jid = local.submit("fe", fe_params())
     local.huey.storage.flush_queue()
@@ -311,7 +311,7 @@ def test_reaper_retries_then_fails_a_job_without_heartbeat(local):
 
 
 def test_sweep_enqueues_a_queued_job_whose_message_is_gone(local):
-    from spinweb.jobs.tasks import sweep
+    from spinweb.jobs.maintenance import sweep
 
     jid = local.submit("fe", fe_params())
     assert sweep(local.store, local.huey, 0.0) == []  # its message is there

@@ -94,7 +94,7 @@ async def _clients(base: str, n: int, seconds: float) -> tuple[list[float], list
                 lat.append(time.perf_counter() - t0)
                 if r.status_code != 200:
                     errors.append(f"{r.status_code}: {r.text[:200]}")
-                elif r.json()["status"] != 0 or len(r.json()["t"]) != 51:
+                elif r.json()["status"] != "succeeded" or len(r.json()["t"]) != 51:
                     errors.append(f"bad result: {r.text[:200]}")
 
         await asyncio.gather(*(client() for _ in range(n)))

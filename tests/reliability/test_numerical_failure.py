@@ -50,7 +50,7 @@ def test_unstable_fe_job_fails_with_the_reason_and_the_series_so_far(local, cfl,
     csv = local.client.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"})
     assert csv.status_code == 200 and csv.headers["x-job-status"] == "failed"
     lines = csv.text.strip().splitlines()
-    assert lines[0].startswith("t,arm_length,") and len(lines) == 1 + n
+    assert lines[0].startswith("t [s],arm_length [m],") and len(lines) == 1 + n
 
 
 def test_failed_job_is_listed_as_failed_and_cannot_be_cancelled(local):
@@ -85,11 +85,11 @@ def test_analytical_run_at_the_step_cap_answers_status_below_zero_and_the_sample
     r = loc.client.post("/api/v1/analytical/simulate", json=body)
     assert r.status_code == 200, r.text
     res = r.json()
-    assert res["status"] < 0
+    assert res["code"] < 0
     assert "more than the allowed number of integrator steps" in res["message"]
     n = len(res["t"])
     assert 1 <= n < 301 and res["t"][-1] < 300
     assert len(res["omega_hub"]) == n
     # the same request without the cap reaches t_end
     full = local.client.post("/api/v1/analytical/simulate", json=body).json()
-    assert full["status"] == 0 and len(full["t"]) == 301
+    assert full["status"] == "succeeded" and len(full["t"]) == 301

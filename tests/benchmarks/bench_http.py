@@ -1,0 +1,202 @@
+"""Benchmark: the HTTP path of one analytical run, through a real ``uvicorn`` process.
+
+Usage: ``python tests/benchmarks/bench_http.py [--quick] [--also SRC ...]``. Prints a
+Markdown table for docs/benchmarks.md.
+
+The server runs in a subprocess (``uvicorn spinweb.api:app``, one process, on 127.0.0.1);
+an ``httpx`` client with keep-alive posts the paper's 300-s deployment (Fig. 10: droop,
+126 N m, pi/10 rad/s, the paper's arm model) with 301 and 1001 samples. In the same run:
+the core alone (``spinweb.core.analytical.simulate``, in this process), ``GET /health``,
+and scipy ``solve_ivp`` RK45 at rtol 1e-9 on the same equations (the independent
+implementation in tests/reference). The HTTP overhead is the request's median wall time
+minus the core's median. ``--also SRC`` runs the same requests against another source
+tree's package (``SRC/backend``, e.g. a checkout of an earlier commit), alternating with
+this one, so that the two are compared on the same machine at the same time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE.parent))  # tests/ for reference.scipy_model
+sys.path.insert(0, str(HERE))
+
+from _common import machine  # noqa: E402
+
+BODY = {
+    "system": {
+        "hub_mass": 100.0,
+        "hub_radius": 6.3,
+        "web_side": 100.0,
+        "web_mass": 122.0,
+        "corner_mass": 1.0,
+        "arms": 4,
+        "arm_model": "paper",
+    },
+    "control": {"law": "droop", "torque_max": 126.0, "omega_max": math.pi / 10},
+    "simulation": {"t_end": 300.0, "samples": 301},
+}
+URL = "/api/v1/analytical/simulate"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Server:
+    """``uvicorn spinweb.api:app`` in a subprocess, on a free port of 127.0.0.1."""
+
+    def __init__(self, src: Path, data: Path) -> None:
+        self.port = _free_port()
+        env = dict(os.environ, PYTHONPATH=str(src / "backend"), SPINWEB_DATA_DIR=str(data))
+        env.pop("SPINWEB_API_KEY", None)
+        cmd = [sys.executable, "-m", "uvicorn", "spinweb.api:app", "--port", str(self.port)]
+        cmd += ["--host", "127.0.0.1", "--log-level", "warning", "--no-access-log"]
+        data.mkdir(parents=True, exist_ok=True)
+        self.proc = subprocess.Popen(cmd, env=env, cwd=str(data))
+        self.base = f"http://127.0.0.1:{self.port}"
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.base + "/api/v1/health", timeout=1).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                time.sleep(0.1)
+        self.close()
+        raise RuntimeError("the server did not start")
+
+    def close(self) -> None:
+        self.proc.terminate()
+        try:
+            self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def _body(samples: int) -> dict:
+    b = copy.deepcopy(BODY)
+    b["simulation"]["samples"] = samples
+    return b
+
+
+def _median_ms(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--also", nargs="*", default=[], help="other source trees to compare")
+    args = ap.parse_args()
+    repeat = 15 if args.quick else 200
+
+    from reference.scipy_model import simulate_reference
+    from spinweb.core.analytical import simulate
+    from spinweb.core.control import Control
+    from spinweb.core.system import System
+
+    system = System(**BODY["system"])
+    ctl = Control("droop", torque_max=126.0, omega_max=math.pi / 10)
+    for n in (301, 1001):
+        simulate(system, ctl, t_end=300.0, samples=n)  # compile or load the cache
+    core = {
+        n: _median_ms(lambda n=n: simulate(system, ctl, t_end=300.0, samples=n), repeat)
+        for n in (301, 1001)
+    }
+    t0 = time.perf_counter()
+    simulate_reference(
+        system,
+        ctl,
+        t_end=300.0,
+        omega_0=math.pi / 10,
+        rtol=1e-9,
+        atol=1e-12,
+        method="RK45",
+        t_eval=[300.0 * k / 300 for k in range(301)],
+    )
+    scipy_ms = (time.perf_counter() - t0) * 1e3
+
+    trees = [("this tree", ROOT)] + [(str(p), Path(p).resolve()) for p in args.also]
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        servers = [(name, Server(src, Path(tmp) / f"d{i}")) for i, (name, src) in enumerate(trees)]
+        try:
+            clients = {name: httpx.Client(base_url=s.base, timeout=60) for name, s in servers}
+            sizes = {}
+            for c in clients.values():  # warm up (the servers' numba caches)
+                for n in (301, 1001):
+                    r = c.post(URL, json=_body(n))
+                    assert r.status_code == 200, r.text
+                    sizes[n] = len(r.content)
+            res: dict[str, dict[str, list[float]]] = {
+                name: {"health": [], "301": [], "1001": []} for name in clients
+            }
+            for _ in range(repeat):  # alternate the trees: paired under the same load
+                for name, c in clients.items():
+                    for key, call in (
+                        ("health", lambda c=c: c.get("/api/v1/health")),
+                        ("301", lambda c=c: c.post(URL, json=_body(301))),
+                        ("1001", lambda c=c: c.post(URL, json=_body(1001))),
+                    ):
+                        t0 = time.perf_counter()
+                        r = call()
+                        res[name][key].append(time.perf_counter() - t0)
+                        assert r.status_code == 200
+            for name in clients:
+                rows[name] = {k: statistics.median(v) * 1e3 for k, v in res[name].items()}
+            for c in clients.values():
+                c.close()
+        finally:
+            for _, s in servers:
+                s.close()
+
+    print(
+        f"machine: {machine()} (shared with other sessions; medians of {repeat} requests, "
+        "the trees alternating)"
+    )
+    print("case: Fig. 10, droop 126 N m, pi/10 rad/s, paper arm model, t_end = 300 s, rtol 1e-9")
+    print()
+    print("| what | " + " | ".join(rows) + " |")
+    print("| --- |" + " --- |" * len(rows))
+    print("| `GET /health` | " + " | ".join(f"{r['health']:.2f} ms" for r in rows.values()) + " |")
+    for n in (301, 1001):
+        cells = [f"{r[str(n)]:.2f} ms" for r in rows.values()]
+        print(f"| simulate, {n} samples ({sizes[n] / 1e3:.0f} kB) | " + " | ".join(cells) + " |")
+        over = [f"{r[str(n)] - core[n]:.2f} ms" for r in rows.values()]
+        print(
+            f"| HTTP overhead, {n} samples (request - core {core[n]:.2f} ms) | "
+            + " | ".join(over)
+            + " |"
+        )
+    ratio = [f"{scipy_ms / r['301']:.1f}x" for r in rows.values()]
+    print(
+        f"| scipy `solve_ivp` RK45 ({scipy_ms:.0f} ms) / 301-sample request | "
+        + " | ".join(ratio)
+        + " |"
+    )
+
+
+if __name__ == "__main__":
+    main()
