@@ -1,7 +1,7 @@
 """The control laws in compiled form: the one definition of the hub torque.
 
 Every solver takes its torque from here: the analytical integrator
-(:mod:`spinweb.core.analytical_kernels`, and through it the sizing search), the FE kernel
+(:mod:`spinweb.core.analytical.model`, and through it the sizing search), the FE kernel
 (:mod:`spinweb.core.fe.kernels`) and :meth:`spinweb.core.control.Control.torque_at`.
 
 A torque law is affine in the hub rate at a given time, ``M = a + b omega_h``, so that a solver

@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from . import analytical_kernels as K
 from .analytical import (
     DEFAULT_INITIAL_FRACTION,
     DEFAULT_RTOL,
@@ -37,6 +36,7 @@ from .analytical import (
     pack_system,
     tolerance_scales,
 )
+from .analytical import kernels as K
 from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import analytical_kernels as K
 from ._numba import njit
+from .analytical import kernels as K
 from .control import C_TORQUE_MAX
 
 MAX_RUNS = 200  # simulations per cell at most

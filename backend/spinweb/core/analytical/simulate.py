@@ -1,51 +1,21 @@
-"""Three-degree-of-freedom deployment of the coiled arms (Eqs. 10-29, docs/analytical.md).
-
-Degrees of freedom: the hub rate ``omega_h``, the coiling angle ``phi`` (coiled phase) or the
-arm angle ``varphi`` (free phase), and, through Eq. 24, the deployed length ``L``. The arms
-trail the hub (``s = -1``), start at ``L_0`` (default ``0.01 H``) with ``phi_dot = 0``, and go
-through the phases
-
-* **held** - at the stowed stop ``L = L_0``, riding with the hub, until the coiled equations
-  with ``phi_dot = 0`` give an unwinding acceleration;
-* **coiled** - Eqs. 26-28, until ``phi`` reaches 0 (coil-off) or ``L`` falls back to ``L_0``;
-* **free** - Eqs. 10, 20, 21 with ``L = H``, until ``|varphi|`` passes ``pi/2`` (the arm wraps
-  back: coiled again with ``s = sign(varphi)``).
-
-Two arm models (``System.arm_model``):
-
-``"lagrange"`` (the default)
-    The paper's kinematics with Lagrange's equations of its kinetic energy: the transverse
-    equations become moment balances weighted by ``(b, c)`` (``c`` from the arm's second
-    moment), and the still-coiled web mass rides on the hub. It conserves angular momentum
-    (with ``M = 0``) and energy, and the FE model follows it (docs/fe.md).
-``"paper"``
-    The printed equations, which reproduce the paper's figures. Eqs. 21 and 28 weight the
-    transverse balance by ``(a, b)``, which makes the net transverse *force* on the arm
-    vanish; with web mass on the arms the model therefore does not conserve angular momentum.
-
-Both models are identical when ``m_w = 0``. The result names its model
-(``summary["arm_model"]``).
-
-The integrator is a compiled Dormand-Prince 5(4) pair with dense output and event location
-(:mod:`spinweb.core.analytical_kernels`).
-"""
+"""The Python driver of the analytical model: inputs checked and packed, the compiled
+integrator run, the result built (series, summary, warnings)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from . import analytical_kernels as K
-from .control import Control
-from .errors import InvalidInput, finite
-from .limits import Limit
-from .result import Result, Status
-from .system import System
-from .timegrid import output_grid
+from ..control import Control
+from ..errors import InvalidInput, finite
+from ..limits import Limit
+from ..system import System
+from ..timegrid import output_grid
+from . import kernels as K
+from .result import SERIES, STATUS_MESSAGES, AnalyticalResult
 
 MAX_SAMPLES = 100_001  # most output samples of one run
 MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
@@ -56,98 +26,6 @@ DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
 DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (docs/sizing.md)
 NOT_JUDGED = np.zeros(K.K_SIZE)  # criteria array of a plain run
 ATOL_FRACTION = 1e-3  # absolute tolerance = rtol * ATOL_FRACTION * the component's scale
-
-#: Output series of a result, in column order, with their units.
-SERIES = {
-    "t": (K.O_T, "s"),
-    "arm_length": (K.O_L, "m"),
-    "alpha": (K.O_ALPHA, "rad"),
-    "omega_hub": (K.O_OMEGA, "rad/s"),
-    "omega_corner": (K.O_OMEGA_C, "rad/s"),
-    "torque": (K.O_TORQUE, "N m"),
-    "tension": (K.O_TENSION, "N"),
-    "power_hub": (K.O_POWER, "W"),
-    "energy_hub": (K.O_ENERGY, "J"),
-    "angular_momentum": (K.O_ANG_MOM, "kg m^2/s"),
-    "kinetic_energy": (K.O_KIN, "J"),
-    "coriolis_ratio": (K.O_CORIOLIS, "1"),
-    "inertial_ratio": (K.O_INERTIAL, "1"),
-    "phase": (K.O_PHASE, "0 held, 1 coiled, 2 free"),
-    "arm_speed": (K.O_L_DOT, "m/s"),
-    "omega_flywheel": (K.O_OMEGA_F, "rad/s"),
-    "power_flywheel": (K.O_POWER_F, "W"),
-    "power_motor": (K.O_POWER_M, "W"),
-    "energy_motor": (K.O_ENERGY_M, "J"),
-}
-
-STATUS_MESSAGES = {
-    K.STATUS_OK: "The integration reached t_end.",
-    K.STATUS_MAX_STEPS: "Stopped: more than the allowed number of integrator steps.",
-    K.STATUS_STEP_TOO_SMALL: "Stopped: the step size fell below the time resolution.",
-    K.STATUS_NON_FINITE: "Stopped: the solution became non-finite.",
-    K.STATUS_SINGULAR: "Stopped: the equations of motion became singular.",
-}
-
-#: The integrator's status code (the ``code`` of a result) as (status, failure).
-STATUS_OF_CODE: dict[int, tuple[Status, str | None]] = {
-    K.STATUS_OK: (Status.SUCCEEDED, None),
-    K.STATUS_MAX_STEPS: (Status.LIMIT_REACHED, "max_steps"),
-    K.STATUS_STEP_TOO_SMALL: (Status.FAILED, "step_too_small"),
-    K.STATUS_NON_FINITE: (Status.FAILED, "non_finite"),
-    K.STATUS_SINGULAR: (Status.FAILED, "singular"),
-}
-
-
-@dataclass
-class AnalyticalResult(Result):
-    """Outcome of :func:`simulate` (the result contract of :mod:`spinweb.core.result`).
-
-    Attributes
-    ----------
-    status : Status
-        ``succeeded`` (reached ``t_end``), ``failed`` or ``limit_reached`` (the step budget).
-    failure : str or None
-        ``non_finite``, ``step_too_small``, ``singular`` or ``max_steps`` when not succeeded.
-    code : int
-        The integrator's status code: 0 reached ``t_end``, negative stopped early (the
-        ``status`` of results before the contract; kept for old clients).
-    message : str
-        Human-readable account of ``status``.
-    series : dict of str to ndarray
-        The time series on the uniform grid (keys of :data:`SERIES`); after an early stop
-        they hold only the samples computed.
-    summary : dict
-        The arm model (``arm_model``), deployment time, extremes, energies and flags.
-    warnings : list of str
-        Broken model assumptions and failure modes (slack arm, hub reversal, coil-back,
-        Eq. 5 ratio below 1).
-    """
-
-    code: int
-    message: str
-    series: dict[str, np.ndarray]
-    summary: dict[str, Any]
-    warnings: list[str] = field(default_factory=list)
-    inputs: dict[str, Any] = field(default_factory=dict)
-    status: Status = field(init=False)
-    failure: str | None = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.status, self.failure = STATUS_OF_CODE.get(self.code, (Status.FAILED, "non_finite"))
-
-    def payload(self) -> dict[str, Any]:
-        """The series (arrays), summary, warnings, the old status ``code`` and the units."""
-        return {
-            **self.series,
-            "summary": self.summary,
-            "warnings": list(self.warnings),
-            "code": self.code,
-            "units": {name: unit for name, (_, unit) in SERIES.items() if name in self.series},
-        }
-
-    def table(self) -> tuple[dict[str, Any], dict[str, str]]:
-        """The series, one row per sample, with their units."""
-        return dict(self.series), {name: unit for name, (_, unit) in SERIES.items()}
 
 
 def pack_system(
@@ -295,7 +173,20 @@ def simulate(
     out = np.full((samples, K.NOUT), np.nan)
     info = np.zeros(K.I_SIZE)
     n_out = run_kernel(
-        y0, mode0, s0, P, C, NOT_JUDGED, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+        y0,
+        mode0,
+        s0,
+        P,
+        C,
+        NOT_JUDGED,
+        t_end,
+        t_grid,
+        breaks,
+        rtol,
+        atol,
+        max_steps,
+        out,
+        info,
     )
     return build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
 
@@ -333,7 +224,20 @@ def run_kernel(
     mode = K.initial_mode_jit(y0, mode0, s0, P, C)
     return int(
         K.integrate_jit(
-            y0, mode, s0, P, C, Kc, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+            y0,
+            mode,
+            s0,
+            P,
+            C,
+            Kc,
+            t_end,
+            t_grid,
+            breaks,
+            rtol,
+            atol,
+            max_steps,
+            out,
+            info,
         )
     )
 
