@@ -5,9 +5,11 @@ from __future__ import annotations
 from typing import Literal
 
 from fastapi import APIRouter
+from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from spinweb import __version__
+from spinweb.service.encode import dumps
 
 router = APIRouter(tags=["health"])
 
@@ -19,7 +21,10 @@ class Health(BaseModel):
     version: str = Field(__version__, description="spinweb version [-].")
 
 
+_ANSWER = dumps(Health().model_dump())  # the same bytes every time: encoded once
+
+
 @router.get("/health", response_model=Health, summary="Liveness and version")
-async def health() -> Health:
+async def health() -> Response:
     """Answers at once, also while simulations run (they run in worker threads)."""
-    return Health()
+    return Response(_ANSWER, media_type="application/json")
