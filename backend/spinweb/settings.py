@@ -1,4 +1,4 @@
-"""Run-time settings from environment variables (prefix ``SPINWEB_``), design.md §7.
+"""Run-time settings from environment variables (prefix ``SPINWEB_``), docs/design.md §7.
 
 =========================  ====================================================================
 variable                   meaning (default)
