@@ -198,7 +198,8 @@ def test_stowed_stop_is_inelastic_and_conserves_momentum() -> None:
 
 
 def test_lagrange_kinetic_energy_matches_kinematics() -> None:
-    """The kinetic energy T of docs/analytical.md, and so the SymPy equations, follow from the arm's kinematics."""
+    """The kinetic energy T of docs/analytical.md, and so the SymPy equations, follow from the
+    arm's kinematics."""
     eqs = lagrange_equations()
     l, L, r, H, m_c, m_w, n = sp.symbols("l L r H m_c m_w n", positive=True)
     w, wa, psi, Ld = sp.symbols("w w_a psi Ld")

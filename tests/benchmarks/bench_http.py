@@ -37,16 +37,10 @@ sys.path.insert(0, str(HERE))
 
 from _common import machine  # noqa: E402
 
+from spinweb.schemas import PAPER_FIGURE_SYSTEM  # noqa: E402
+
 BODY = {
-    "system": {
-        "hub_mass": 100.0,
-        "hub_radius": 6.3,
-        "web_side": 100.0,
-        "web_mass": 122.0,
-        "corner_mass": 1.0,
-        "arms": 4,
-        "arm_model": "paper",
-    },
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "droop", "torque_max": 126.0, "omega_max": math.pi / 10},
     "simulation": {"t_end": 300.0, "samples": 301},
 }

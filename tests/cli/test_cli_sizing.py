@@ -19,7 +19,10 @@ def test_sizing_writes_json_csv_and_progress(tmp_path, capsys):
     cells = json.loads(out.read_text())["cells"]
     assert len(cells) == 6 and all(c["found"] for c in cells)
     rows = csv.read_text().splitlines()
-    assert rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]") and len(rows) == 7
+    assert (
+        rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]")
+        and len(rows) == 7
+    )
     err = capsys.readouterr().err
     assert "6/6 cells" in err and "100%" in err
 

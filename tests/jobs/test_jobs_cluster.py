@@ -76,7 +76,9 @@ def test_sizing_job_queued_running_succeeded_with_json_and_csv(cluster):
         (params["omega_max"][0], params["hub_radius"][1]),
     ]
     rows = api.http.get(f"/api/v1/jobs/{jid}/result?format=csv").text.strip().splitlines()
-    assert len(rows) == 201 and rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]")
+    assert len(rows) == 201 and rows[0].startswith(
+        "omega_max [rad/s],hub_radius [m],found,torque_max [N m]"
+    )
 
 
 def test_events_stream_status_and_progress(cluster):

@@ -178,7 +178,10 @@ def test_runner_runs_an_fe_ensemble_to_results(local):
     assert [m["member"] for m in res["members"]] == [0, 1, 2]
     assert len(res["series"]["taut_fraction"]) == 3 and len(res["series"]["t"]) == 21
     csv = local.client.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"}).text
-    assert csv.splitlines()[0].startswith("member,omega_0 [rad/s],status") and len(csv.splitlines()) == 4
+    assert (
+        csv.splitlines()[0].startswith("member,omega_0 [rad/s],status")
+        and len(csv.splitlines()) == 4
+    )
     listed = local.client.get("/api/v1/jobs", params={"kind": "fe_ensemble"}).json()
     assert [j["id"] for j in listed["data"]] == [jid]
 
@@ -200,7 +203,10 @@ def test_runner_runs_fe_and_sizing_to_results(local):
     cells = local.client.get(f"/api/v1/jobs/{sz_id}/result").json()["cells"]
     assert len(cells) == 4 and all(c["found"] for c in cells)
     rows = local.client.get(f"/api/v1/jobs/{sz_id}/result?format=csv").text.splitlines()
-    assert rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]") and len(rows) == 5
+    assert (
+        rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]")
+        and len(rows) == 5
+    )
     # a duplicate message for a finished job runs nothing
     assert local.runner.run(fe_id) is None
     assert local.job(fe_id)["attempts"] == 1

@@ -72,22 +72,9 @@ class CableSpec(RequestModel):
     )
 
 
-# fields whose null means "the default" (the page sends null for an empty input)
-_NULL_IS_DEFAULT = (
-    "control",
-    "simulation",
-    "cable",
-    "deployment",
-    "damping",
-    "mass_damping",
-    "cfl",
-    "snapshots",
-    "arm_elements",
-    "hold_factor",
-    "coil_prestrain",
-    "initial_state",
-    "fold",
-)
+# fields whose null means "the default" (the page sends null for an empty input): the
+# sections and every field with a default other than null
+_NULL_IS_DEFAULT = ("control", *(k for k, v in _D.items() if v is not None))
 
 
 class FERequest(RequestModel):
