@@ -90,15 +90,6 @@ def _body(samples: int) -> dict:
     return b
 
 
-def _median_ms(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
@@ -115,39 +106,44 @@ def main() -> None:
     ctl = Control("droop", torque_max=126.0, omega_max=math.pi / 10)
     for n in (301, 1001):
         simulate(system, ctl, t_end=300.0, samples=n)  # compile or load the cache
-    core = {
-        n: _median_ms(lambda n=n: simulate(system, ctl, t_end=300.0, samples=n), repeat)
-        for n in (301, 1001)
-    }
-    t0 = time.perf_counter()
-    simulate_reference(
-        system,
-        ctl,
-        t_end=300.0,
-        omega_0=math.pi / 10,
-        rtol=1e-9,
-        atol=1e-12,
-        method="RK45",
-        t_eval=[300.0 * k / 300 for k in range(301)],
-    )
-    scipy_ms = (time.perf_counter() - t0) * 1e3
+    grid = [300.0 * k / 300 for k in range(301)]
+    scipy_times = []
+    for _ in range(3):  # the first call also builds the reference model
+        t0 = time.perf_counter()
+        simulate_reference(
+            system,
+            ctl,
+            t_end=300.0,
+            omega_0=math.pi / 10,
+            rtol=1e-9,
+            atol=1e-12,
+            method="RK45",
+            t_eval=grid,
+        )
+        scipy_times.append(time.perf_counter() - t0)
+    scipy_ms = min(scipy_times[1:]) * 1e3
 
     trees = [("this tree", ROOT)] + [(str(p), Path(p).resolve()) for p in args.also]
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         servers = [(name, Server(src, Path(tmp) / f"d{i}")) for i, (name, src) in enumerate(trees)]
         try:
-            clients = {name: httpx.Client(base_url=s.base, timeout=60) for name, s in servers}
-            sizes = {}
-            for c in clients.values():  # warm up (the servers' numba caches)
+            clients = {name: httpx.Client(base_url=s.base, timeout=600) for name, s in servers}
+            sizes: dict[str, dict[int, int]] = {}
+            for name, c in clients.items():  # warm up (the servers' numba caches)
                 for n in (301, 1001):
                     r = c.post(URL, json=_body(n))
                     assert r.status_code == 200, r.text
-                    sizes[n] = len(r.content)
+                    sizes.setdefault(name, {})[n] = len(r.content)
             res: dict[str, dict[str, list[float]]] = {
                 name: {"health": [], "301": [], "1001": []} for name in clients
             }
-            for _ in range(repeat):  # alternate the trees: paired under the same load
+            core_times: dict[int, list[float]] = {301: [], 1001: []}
+            for _ in range(repeat):  # alternate the trees and the core: paired, same load
+                for n in (301, 1001):
+                    t0 = time.perf_counter()
+                    simulate(system, ctl, t_end=300.0, samples=n)
+                    core_times[n].append(time.perf_counter() - t0)
                 for name, c in clients.items():
                     for key, call in (
                         ("health", lambda c=c: c.get("/api/v1/health")),
@@ -160,6 +156,7 @@ def main() -> None:
                         assert r.status_code == 200
             for name in clients:
                 rows[name] = {k: statistics.median(v) * 1e3 for k, v in res[name].items()}
+            core = {n: statistics.median(v) * 1e3 for n, v in core_times.items()}
             for c in clients.values():
                 c.close()
         finally:
@@ -176,8 +173,8 @@ def main() -> None:
     print("| --- |" + " --- |" * len(rows))
     print("| `GET /health` | " + " | ".join(f"{r['health']:.2f} ms" for r in rows.values()) + " |")
     for n in (301, 1001):
-        cells = [f"{r[str(n)]:.2f} ms" for r in rows.values()]
-        print(f"| simulate, {n} samples ({sizes[n] / 1e3:.0f} kB) | " + " | ".join(cells) + " |")
+        cells = [f"{r[str(n)]:.2f} ms ({sizes[k][n] / 1e3:.0f} kB)" for k, r in rows.items()]
+        print(f"| simulate, {n} samples | " + " | ".join(cells) + " |")
         over = [f"{r[str(n)] - core[n]:.2f} ms" for r in rows.values()]
         print(
             f"| HTTP overhead, {n} samples (request - core {core[n]:.2f} ms) | "

@@ -11,8 +11,15 @@ import pytest
 HERE = Path(__file__).resolve().parent
 
 
-@pytest.mark.parametrize("script", ["bench_analytical.py", "bench_sizing.py"])
-def test_quick_mode_runs(script):
+@pytest.mark.parametrize(
+    ("script", "header"),
+    [
+        ("bench_analytical.py", "| what | wall time |"),
+        ("bench_sizing.py", "| what | wall time |"),
+        ("bench_http.py", "| what | this tree |"),  # a uvicorn process, about 15 s
+    ],
+)
+def test_quick_mode_runs(script, header):
     out = subprocess.run(
         [sys.executable, str(HERE / script), "--quick"],
         capture_output=True,
@@ -21,4 +28,4 @@ def test_quick_mode_runs(script):
         check=False,
     )
     assert out.returncode == 0, out.stderr
-    assert "| what | wall time |" in out.stdout
+    assert header in out.stdout
