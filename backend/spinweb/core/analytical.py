@@ -290,7 +290,9 @@ def simulate(
 def tolerance_scales(system: System, control: Control, omega_0: float, rtol: float) -> np.ndarray:
     """Absolute tolerances per state component: ``rtol * ATOL_FRACTION * scale``."""
     w_scale = max(abs(omega_0), control.omega_max or 0.0, 1e-6)
-    if control.law in ("scheduled",) and control.torque:
+    if (control.law == "scheduled" and control.torque) or (
+        control.law == "table" and any(control.knot_torques or ())
+    ):
         w_scale = max(w_scale, 1e-3)
     J0 = system.inertia_stowed()
     e_scale = max(0.5 * J0 * w_scale * w_scale, 1e-9)

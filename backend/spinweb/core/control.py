@@ -8,6 +8,10 @@
   that takes.
 * ``scheduled`` -- ``torque``, ``until_fraction``: constant torque until L first reaches
   ``until_fraction * H``, then 0 (Hedgepeth's two-step schedule).
+* ``table`` -- ``table_variable``, ``knots``, ``knot_torques``, optional ``torque_max``: the
+  torque piecewise-linear in time t [s] (``"time"``, an open-loop history) or in the deployed
+  arm length L [m] (``"arm_length"``, a gain schedule: still a feedback law) through the knots;
+  before the first knot and after the last one the end value is held.
 
 The laws are packed into a float array for the compiled kernels (:meth:`Control.pack`); the
 torque and the prescribed rate are computed in one place for every solver,
@@ -17,18 +21,25 @@ torque and the prescribed rate are computed in one place for every solver,
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import InvalidInput, finite, positive
 
-LAWS = ("none", "droop", "spin_up", "scheduled")
+LAWS = ("none", "droop", "spin_up", "scheduled", "table")
+TABLE_VARIABLES = ("time", "arm_length")
+MAX_TABLE_KNOTS = 10_000  # most knots of a table law
 
 LAW_NONE = 0
 LAW_DROOP = 1
 LAW_SPIN_UP = 2
 LAW_SCHEDULED = 3
+LAW_TABLE = 4
+
+TABLE_TIME = 0  # C[C_TABLE_VARIABLE]: the table's abscissa is t [s]
+TABLE_ARM_LENGTH = 1  # ... or the deployed arm length L [m]
 
 # indices into the packed control array
 C_LAW = 0
@@ -38,7 +49,10 @@ C_OFF_TIME = 3
 C_RAMP_TIME = 4
 C_TORQUE = 5
 C_UNTIL_FRACTION = 6
-C_SIZE = 7
+C_TABLE_VARIABLE = 7  # table law: TABLE_TIME or TABLE_ARM_LENGTH
+C_TABLE_COUNT = 8  # table law: number of knots K
+C_SIZE = 9  # the header; a table law's 2 K values follow it (C_TABLE)
+C_TABLE = C_SIZE  # C[C_TABLE : C_TABLE + K] the knots, C[C_TABLE + K : C_TABLE + 2 K] the torques
 
 
 @dataclass(frozen=True)
@@ -47,9 +61,10 @@ class Control:
 
     Parameters
     ----------
-    law : {"none", "droop", "spin_up", "scheduled"}
+    law : {"none", "droop", "spin_up", "scheduled", "table"}
     torque_max : float, optional
-        ``M_max`` [N m] of the droop law (Eq. 7), >= 0.
+        ``M_max`` [N m] of the droop law (Eq. 7), >= 0. For ``table``, optional: the motor's
+        torque limit, and every ``|knot_torques[i]|`` must be within it.
     omega_max : float, optional
         ``omega_max`` [rad/s] of ``droop`` (> 0) and ``spin_up`` (>= 0).
     off_time : float, optional
@@ -61,6 +76,16 @@ class Control:
     until_fraction : float, optional
         ``scheduled`` only: the torque stops when ``L`` first reaches this fraction of H,
         in (0, 1].
+    table_variable : {"time", "arm_length"}, optional
+        ``table`` only: the abscissa of the table, t [s] or the deployed arm length L [m]
+        (default ``"time"``).
+    knots : sequence of float, optional
+        ``table`` only: 2 to ``MAX_TABLE_KNOTS`` finite abscissae, strictly increasing, >= 0
+        [s or m].
+    knot_torques : sequence of float, optional
+        ``table`` only: the torque [N m] at each knot (as many as ``knots``, finite). Between
+        knots the torque is linear; before the first knot and after the last one the end value
+        is held (a time table that ends at 0 switches the motor off).
     """
 
     law: str = "none"
@@ -70,6 +95,9 @@ class Control:
     ramp_time: float | None = None
     torque: float | None = None
     until_fraction: float | None = None
+    table_variable: str | None = None
+    knots: Sequence[float] | None = None
+    knot_torques: Sequence[float] | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -105,6 +133,39 @@ class Control:
             if not 0.0 < frac <= 1.0:
                 raise InvalidInput("until_fraction", "must be in (0, 1]")
             set_(self, "until_fraction", frac)
+        elif self.law == "table":
+            self._check_table()
+
+    def _check_table(self) -> None:
+        set_ = object.__setattr__
+        var = "time" if self.table_variable is None else self.table_variable
+        if var not in TABLE_VARIABLES:
+            raise InvalidInput("table_variable", f"must be one of {', '.join(TABLE_VARIABLES)}")
+        set_(self, "table_variable", var)
+        knots = _values("knots", self.knots, self.law)
+        torques = _values("knot_torques", self.knot_torques, self.law)
+        if not 2 <= len(knots) <= MAX_TABLE_KNOTS:
+            raise InvalidInput("knots", f"must have between 2 and {MAX_TABLE_KNOTS} values")
+        if len(torques) != len(knots):
+            raise InvalidInput("knot_torques", f"must have as many values as knots ({len(knots)})")
+        if knots[0] < 0.0:
+            unit = "s" if var == "time" else "m"
+            raise InvalidInput("knots[0]", f"must be 0 {unit} or greater")
+        for i in range(1, len(knots)):
+            if not knots[i] > knots[i - 1]:
+                raise InvalidInput(f"knots[{i}]", f"must be greater than knots[{i - 1}]")
+        if self.torque_max is not None:
+            tm = finite("torque_max", self.torque_max)
+            if tm < 0.0:
+                raise InvalidInput("torque_max", "must be 0 or greater")
+            set_(self, "torque_max", tm)
+            for i, m in enumerate(torques):
+                if abs(m) > tm:
+                    raise InvalidInput(
+                        f"knot_torques[{i}]", f"must be within +-torque_max = {tm:g} N m"
+                    )
+        set_(self, "knots", knots)
+        set_(self, "knot_torques", torques)
 
     @property
     def code(self) -> int:
@@ -130,11 +191,24 @@ class Control:
             return [float(self.off_time)]
         if self.law == "spin_up":
             return [float(self.ramp_time)]  # type: ignore[arg-type]
+        if self.law == "table" and self.table_variable == "time":
+            # the torque has a kink at each knot: no 5th-order step may straddle one
+            assert self.knots is not None
+            return [float(k) for k in self.knots if k > 0.0]
         return []
+
+    @property
+    def uses_arm_length(self) -> bool:
+        """True when the torque depends on the deployed arm length L (``scheduled``, and
+        ``table`` on ``arm_length``): a solver that measures L must refresh it."""
+        return self.law == "scheduled" or (
+            self.law == "table" and self.table_variable == "arm_length"
+        )
 
     def pack(self) -> np.ndarray:
         """The law as a float64 array for the compiled integrator."""
-        c = np.zeros(C_SIZE)
+        n_table = len(self.knots) if self.law == "table" and self.knots is not None else 0
+        c = np.zeros(C_SIZE + 2 * n_table)
         c[C_LAW] = self.code
         c[C_TORQUE_MAX] = self.torque_max or 0.0
         c[C_OMEGA_MAX] = self.omega_max or 0.0
@@ -142,6 +216,12 @@ class Control:
         c[C_RAMP_TIME] = self.ramp_time or 1.0
         c[C_TORQUE] = self.torque or 0.0
         c[C_UNTIL_FRACTION] = self.until_fraction or 1.0
+        if n_table:
+            assert self.knot_torques is not None and self.knots is not None
+            c[C_TABLE_VARIABLE] = TABLE_ARM_LENGTH if self.table_variable == "arm_length" else 0
+            c[C_TABLE_COUNT] = n_table
+            c[C_TABLE : C_TABLE + n_table] = self.knots
+            c[C_TABLE + n_table : C_TABLE + 2 * n_table] = self.knot_torques
         return c
 
     def torque_at(
@@ -172,8 +252,8 @@ class Control:
         return float(w), float(wdot)
 
     def as_dict(self) -> dict[str, object]:
-        """Inputs as a plain dict (JSON-ready)."""
-        return {
+        """Inputs as a plain dict (JSON-ready); the table's fields only for ``table``."""
+        d: dict[str, object] = {
             "law": self.law,
             "torque_max": self.torque_max,
             "omega_max": self.omega_max,
@@ -182,3 +262,17 @@ class Control:
             "torque": self.torque,
             "until_fraction": self.until_fraction,
         }
+        if self.law == "table":
+            d["table_variable"] = self.table_variable
+            d["knots"] = list(self.knots or ())
+            d["knot_torques"] = list(self.knot_torques or ())
+        return d
+
+
+def _values(name: str, values: object, law: str) -> tuple[float, ...]:
+    """A sequence of finite floats, each element named ``name[i]`` when it is not."""
+    if values is None:
+        raise InvalidInput(name, f"is required for the {law!r} law")
+    if isinstance(values, str | bytes | Mapping) or not isinstance(values, Iterable):
+        raise InvalidInput(name, "must be a list of numbers")
+    return tuple(finite(f"{name}[{i}]", v) for i, v in enumerate(values))

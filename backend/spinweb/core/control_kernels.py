@@ -22,11 +22,16 @@ from .control import (
     C_OFF_TIME,
     C_OMEGA_MAX,
     C_RAMP_TIME,
+    C_TABLE,
+    C_TABLE_COUNT,
+    C_TABLE_VARIABLE,
     C_TORQUE,
     C_TORQUE_MAX,
     LAW_DROOP,
     LAW_SCHEDULED,
     LAW_SPIN_UP,
+    LAW_TABLE,
+    TABLE_TIME,
 )
 
 
@@ -39,7 +44,9 @@ def torque_terms_jit(C, t, L, switched):
 
     * ``none`` and ``spin_up``: ``(0, 0)`` (spin_up's torque is what the prescribed rate takes);
     * ``droop`` (Eq. 7): ``(M_max, -M_max / omega_max)`` before ``off_time``, ``(0, 0)`` after;
-    * ``scheduled``: ``(torque, 0)`` until switched, ``(0, 0)`` after.
+    * ``scheduled``: ``(torque, 0)`` until switched, ``(0, 0)`` after;
+    * ``table``: ``(M(x), 0)``, the table interpolated at ``x = t`` or ``x = L``
+      (:func:`table_torque_jit`).
     """
     law = int(C[C_LAW])
     if law == LAW_DROOP:
@@ -51,7 +58,35 @@ def torque_terms_jit(C, t, L, switched):
         if switched:
             return 0.0, 0.0
         return C[C_TORQUE], 0.0
+    if law == LAW_TABLE:
+        x = t if int(C[C_TABLE_VARIABLE]) == TABLE_TIME else L
+        return table_torque_jit(C, x), 0.0
     return 0.0, 0.0
+
+
+@njit(cache=True, nogil=True)
+def table_torque_jit(C, x):
+    """The table law's torque [N m] at abscissa ``x`` (t [s] or L [m]): linear between the
+    knots ``C[C_TABLE : C_TABLE + K]``, the end value held before the first and after the
+    last knot."""
+    n = int(C[C_TABLE_COUNT])
+    k0 = C_TABLE
+    m0 = C_TABLE + n
+    if x <= C[k0]:
+        return C[m0]
+    if x >= C[k0 + n - 1]:
+        return C[m0 + n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # C[k0 + lo] < x < C[k0 + hi]
+        mid = (lo + hi) // 2
+        if C[k0 + mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    x0 = C[k0 + lo]
+    w = (x - x0) / (C[k0 + hi] - x0)
+    return C[m0 + lo] + w * (C[m0 + hi] - C[m0 + lo])
 
 
 @njit(cache=True, nogil=True)

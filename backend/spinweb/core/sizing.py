@@ -411,3 +411,59 @@ def torque_power_search(
         wall_time=time.perf_counter() - t0,
         warnings=warnings,
     )
+
+
+def judge_control(
+    system: System,
+    control: Control,
+    omega_0: float | None = None,
+    criteria: Criteria | None = None,
+    omega_reference: float | None = None,
+    initial_length: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+) -> tuple[str, float | None]:
+    """The Fig. 14 success test applied to any torque law: (outcome, t_1 [s] or None).
+
+    The criteria are those of the search (``|omega_h| > omega_fraction * omega_reference`` on
+    ``[0, horizon * t_1]``, ``L > deployed_fraction * H`` after ``t_1``), judged inside the
+    compiled integrator as for the droop runs; ``omega_reference`` defaults to the law's
+    ``omega_max``, else ``omega_0``. ``judge_control`` of a droop law from ``omega_max`` is
+    :func:`judge_run`.
+    """
+    criteria = criteria or Criteria()
+    if omega_0 is None:
+        omega_0 = control.default_omega_0()
+    if omega_0 is None:
+        raise InvalidInput("omega_0", f"is required for the {control.law!r} law")
+    omega_0 = positive("omega_0", omega_0)
+    w_ref = omega_reference or control.omega_max or omega_0
+    L0 = DEFAULT_INITIAL_FRACTION * system.H if initial_length is None else initial_length
+    P = pack_system(system, omega_0, L0, None, None)
+    P[K.P_DEPLOYED_FRACTION] = criteria.deployed_fraction
+    Kc = np.zeros(K.K_SIZE)
+    Kc[K.K_ENABLED] = 1.0
+    Kc[K.K_OMEGA_MIN] = criteria.omega_fraction * w_ref
+    Kc[K.K_HORIZON] = criteria.horizon
+    y0, mode0, s0 = initial_state(system, omega_0, L0)
+    t_max = min(MAX_T_END, T_MAX_FACTOR * system.H / (system.hub_radius * w_ref))
+    breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_max), dtype=float)
+    info = np.zeros(K.I_SIZE)
+    mode = K.initial_mode_jit(y0, mode0, s0, P, control.pack())
+    K.integrate_jit(
+        y0,
+        mode,
+        s0,
+        P,
+        control.pack(),
+        Kc,
+        t_max,
+        np.empty(0),
+        breaks,
+        rtol,
+        tolerance_scales(system, control, omega_0, rtol),
+        MAX_JUDGED_STEPS,
+        np.empty((0, K.NOUT)),
+        info,
+    )
+    code = -4 if info[K.I_STATUS] != K.STATUS_OK else int(info[K.I_CRIT])
+    return OUTCOMES.get(code, "?"), _none_if_nan(info[K.I_T_DEPLOYED])

@@ -369,7 +369,7 @@ def run(
     err = sample(0)
     step = 0
     chunk = CHUNK_STEPS
-    if control.law == "scheduled":
+    if control.uses_arm_length:  # scheduled, or a table on L: L refreshed at this cadence
         chunk = max(1, min(chunk, int(SCHEDULED_CHECK / pl.dt)))
     wall_last = time.perf_counter()
     kernel_time = 0.0
@@ -408,11 +408,12 @@ def run(
                     if p.release_control is not None:
                         control = p.release_control
                         ctrl = control.pack()
-                if control.law == "scheduled" and hub[K.H_SWITCHED] == 0.0:
+                if control.uses_arm_length and hub[K.H_SWITCHED] == 0.0:
                     x, _, flag = full_state()
                     L, _ = measure_arms(full, x, flag, float(hub[K.H_THETA]))
                     hub[K.H_ARM_LENGTH] = L
-                    if L >= float(control.until_fraction) * H_arm:  # type: ignore[arg-type]
+                    frac = control.until_fraction or 1.0
+                    if control.law == "scheduled" and L >= frac * H_arm:
                         hub[K.H_SWITCHED] = 1.0
                 if cancel is not None and cancel():
                     status, message = "cancelled", f"Cancelled at t = {step * pl.dt:.6g} s."
