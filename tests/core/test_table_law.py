@@ -122,8 +122,9 @@ def test_time_table_through_a_droop_run_reproduces_it(arm_model):
     """M(t) of the paper's 126 N m droop run as a time table: the run comes back, and the
     error falls as the square of the knot spacing (linear interpolation)."""
     system = paper_system(arm_model=arm_model)
-    droop = simulate(system, Control("droop", torque_max=126.0, omega_max=PI_10), 100.0,
-                     samples=4001)  # fmt: skip
+    droop = simulate(
+        system, Control("droop", torque_max=126.0, omega_max=PI_10), 100.0, samples=4001
+    )
     t, M = droop.series["t"], droop.series["torque"]
     err = []
     for n in (201, 401):
@@ -140,8 +141,9 @@ def test_arm_length_table_through_a_droop_run_reproduces_it(arm_model):
     """While the arms unwind (L increases), a droop run's torque is a function of L: as an
     L table it gives the same run up to the deployment."""
     system = paper_system(arm_model=arm_model)
-    droop = simulate(system, Control("droop", torque_max=126.0, omega_max=PI_10), 100.0,
-                     samples=8001)  # fmt: skip
+    droop = simulate(
+        system, Control("droop", torque_max=126.0, omega_max=PI_10), 100.0, samples=8001
+    )
     t_dep = droop.summary["t_deployed"]
     L = droop.series["arm_length"]
     M = droop.series["torque"]
@@ -283,8 +285,9 @@ def test_sizing_judges_any_law():
         assert judge_control(system, droop)[0] == judge_run(system, PI_10, M)
     ok, t1 = judge_control(system, Control("droop", torque_max=61.0, omega_max=PI_10))
     assert ok == "success"
-    run = simulate(system, Control("droop", torque_max=61.0, omega_max=PI_10), 2.2 * t1,
-                   samples=4001)  # fmt: skip
+    run = simulate(
+        system, Control("droop", torque_max=61.0, omega_max=PI_10), 2.2 * t1, samples=4001
+    )
     law = Control("table", knots=list(run.series["t"]), knot_torques=list(run.series["torque"]))
     outcome, t1_table = judge_control(system, law, PI_10)
     assert outcome == "success" and t1_table == pytest.approx(t1, rel=1e-5)
