@@ -11,7 +11,7 @@ import pytest
 HERE = Path(__file__).resolve().parent
 
 
-@pytest.mark.parametrize("script", ["bench_analytical.py", "bench_sizing.py"])
+@pytest.mark.parametrize("script", ["bench_analytical.py", "bench_sizing.py", "bench_optimal.py"])
 def test_quick_mode_runs(script):
     out = subprocess.run(
         [sys.executable, str(HERE / script), "--quick"],

@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -1016,7 +1016,9 @@ def _replay_summary(problem: Problem, res: AnalyticalResult) -> dict[str, Any]:
     return out
 
 
-def _objective_value(problem: Problem, replay: dict[str, Any]) -> float:
+def _objective_value(problem: Problem, replay: dict[str, Any], t_d: float) -> float:
+    """The objective on the replay (SI); for ``time`` the replay's deployment time, or T when
+    L reaches 0.95 H exactly at the end of the replay."""
     obj = problem.objective
     if obj == "energy_hub":
         return float(replay["energy_hub"])
@@ -1025,14 +1027,14 @@ def _objective_value(problem: Problem, replay: dict[str, Any]) -> float:
     if obj == "power_peak":
         return float(replay["power_hub_peak"])
     td = replay["t_deployed"]
-    return float(td) if td is not None else math.inf
+    return float(td) if td is not None else t_d
 
 
 # --- the optimiser ---------------------------------------------------------------------------
 def optimize(
     problem: Problem,
-    progress: Any = None,
-    cancel: Any = None,
+    progress: Callable[[int, float], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> OptimalResult:
     """Solve the optimal-control problem (see the module's documentation).
 
@@ -1062,6 +1064,7 @@ def optimize(
             raise StopIteration
 
     iterations = 0
+    passes: list[tuple[tuple[bool, bool, float], Any]] = []
     try:
         for attempt in range(TIGHTENING_PASSES + 1):
             res = minimize(
@@ -1091,6 +1094,13 @@ def optimize(
             checks = _checks(p, ana, t_d)
             violations = [c for c in checks if c["excess"] > FEASIBILITY_TOLERANCE]
             missed = [c for c in checks if c["excess"] > TIGHTENING_TRIGGER]
+            rank = (
+                bool(violations),
+                bool(missed),
+                res.status != 0,
+                _objective_value(p, _replay_summary(p, ana), t_d),
+            )
+            passes.append((rank, (res, x, law, t_d, ana, checks, violations)))
             if not missed or attempt == TIGHTENING_PASSES:
                 break
             # a sampled constraint missed between its samples: tighten its rows and go on
@@ -1110,6 +1120,8 @@ def optimize(
     finally:
         if pool is not None:
             pool.shutdown()
+    # the best pass: feasible first, then clear of every bound, converged, least objective
+    res, x, law, t_d, ana, checks, violations = min(passes, key=lambda q: q[0])[1]
     replay = _replay_summary(p, ana)
     outcome, _ = judge_control(
         p.system, law, p.omega_0, omega_reference=p.omega_0, initial_length=p.initial_length
@@ -1158,7 +1170,7 @@ def optimize(
         success=status == STATUS_OPTIMAL,
         method=METHOD,
         objective=p.objective,
-        fun=_objective_value(p, replay) if p.objective != "time" or replay["t_deployed"] else t_d,
+        fun=_objective_value(p, replay, t_d),
         x=x_si,
         control=law,
         table=table,
