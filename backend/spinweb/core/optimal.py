@@ -1064,7 +1064,7 @@ def optimize(
             raise StopIteration
 
     iterations = 0
-    passes: list[tuple[tuple[bool, bool, float], Any]] = []
+    passes: list[tuple[tuple[bool, bool, bool, float], Any]] = []
     try:
         for attempt in range(TIGHTENING_PASSES + 1):
             res = minimize(
@@ -1097,7 +1097,7 @@ def optimize(
             rank = (
                 bool(violations),
                 bool(missed),
-                res.status != 0,
+                bool(res.status != 0),
                 _objective_value(p, _replay_summary(p, ana), t_d),
             )
             passes.append((rank, (res, x, law, t_d, ana, checks, violations)))
