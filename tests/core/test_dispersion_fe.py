@@ -3,7 +3,6 @@ samples as documented; FE-only fields and criteria are validated. About 10 s."""
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
@@ -12,14 +11,35 @@ import pytest
 from spinweb.core.dispersion import Study, run_study
 from spinweb.core.errors import InvalidInput
 from spinweb.core.fe import run
-from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
 
 def small() -> dict:
-    """The API's small FE example (a 20 m web, 8 x 8 cells), 10 s."""
-    p = copy.deepcopy(FE_JOB_EXAMPLE["params"])
-    p.update(simulation={"t_end": 10.0, "samples": 101}, snapshots=0)
-    return p
+    """A 20 m web, 8 x 8 cells, 10 s (the API's small FE example), every optional FE field
+    pinned so that a change of the FE defaults does not change this test's runs."""
+    return {
+        "system": {
+            "hub_mass": 100.0,
+            "hub_radius": 2.0,
+            "web_side": 20.0,
+            "web_mass": 2.0,
+            "corner_mass": 0.1,
+            "arms": 4,
+        },
+        "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
+        "simulation": {"t_end": 10.0, "samples": 101},
+        "deployment": "one_step",
+        "mesh_width": 2.5,
+        "cable": {"youngs_modulus": 180e9, "density": 1540.0},
+        "damping": 0.05,
+        "mass_damping": 0.0,
+        "contact_friction": None,
+        "cfl": 0.8,
+        "hold_factor": 1.0,
+        "coil_prestrain": 0.0,
+        "fold": "accordion",
+        "initial_state": "folded",
+        "snapshots": 0,
+    }
 
 
 DISPERSED = [

@@ -453,3 +453,38 @@ def test_saltelli_study_reports_sobol_indices():
         assert sob["t_deployed"] is None and "t_deployed" in r.sensitivity["sobol_note"]
     assert np.isfinite(sob["torque_peak"]["first_order"]).all()
     assert r.probability["members"] == 32  # estimated from A and B
+
+
+def test_the_request_in_the_docs_is_valid():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "dispersion.md").read_text()
+    block = text.split("```json", 1)[1].split("```", 1)[0]
+    req = json.loads(block)
+    st = Study.from_dict(req)
+    assert (st.members, st.sampling, st.seed) == (1000, "mc", 1)
+    assert st.as_dict()["criteria"] == {**req["criteria"], "taut_fraction": None}
+    assert [d.path for d in st.dispersed] == [
+        "system.hub_mass",
+        "system.hub_inertia",
+        "control.torque_max",
+        "simulation.omega_0",
+    ]
+    r = run_study(Study.from_dict({**req, "members": 40}))
+    assert r.success and r.probability["members"] == 40
+
+
+def test_progress_and_cancel():
+    seen = []
+    st = Study.from_dict(definition(members=30))
+    run_study(st, workers=2, chunk=4, progress=lambda done, total: seen.append((done, total)))
+    assert seen[-1] == (30, 30) and seen == sorted(seen)
+    assert all(t == 30 for _, t in seen) and len(seen) == len(st.chunks(4))
+    calls = []
+
+    def cancel():
+        calls.append(1)
+        return len(calls) > 5
+
+    with pytest.raises(InterruptedError):
+        run_study(st, workers=2, chunk=4, cancel=cancel)
