@@ -238,6 +238,11 @@ def item(**kw) -> list[dict]:
             "smaller than the arm length",
         ),
         ({"dispersed": [*TOLERANCES, TOLERANCES[1]]}, "dispersed[3].path", "dispersed twice"),
+        (
+            {"dispersed": item(path="flywheel.omega_0", distribution="normal", mean=-50, std=5)},
+            "dispersed[0].path",
+            "flywheel.inertia: is required",
+        ),
         ({"dispersed": []}, "dispersed", "at least one"),
         ({"members": 100_001}, "members", "100000"),
         ({"members": 2.5}, "members", "integer"),
@@ -488,3 +493,62 @@ def test_progress_and_cancel():
 
     with pytest.raises(InterruptedError):
         run_study(st, workers=2, chunk=4, cancel=cancel)
+
+
+def test_coil_back_after_deployment():
+    """Fig. 7, no torque from pi/10 (paper equations): the arms reach 0.95 H at 42.4 s, wrap
+    back onto the hub at 64.9 s and fall below 0.95 H at 68.5 s. A window of 1.58 t_1 = 67 s
+    holds the wrap but not the fall: coiled_back, or a success with the check off; 1.7 t_1
+    holds the fall too: retracted, which is judged first."""
+    base = copy.deepcopy(BASE)
+    base["control"] = {"law": "none"}
+    base["simulation"] = {"t_end": 300.0, "omega_0": PI_10}
+    spread = [
+        {
+            "path": "system.corner_mass",
+            "distribution": "uniform",
+            "lower": 0.999999,
+            "upper": 1.000001,
+        }
+    ]
+
+    def outcome(**criteria):
+        st = Study.from_dict(
+            {
+                "base": base,
+                "dispersed": spread,
+                "members": 2,
+                "criteria": {"omega_fraction": None, **criteria},
+            }
+        )
+        return [m.failed for m in run_study(st).members]
+
+    assert outcome(horizon=1.58) == ["coiled_back"] * 2
+    assert outcome(horizon=1.58, coil_back=False) == [None] * 2
+    assert outcome(horizon=1.7) == ["retracted"] * 2
+    assert outcome(horizon=1.4) == [None] * 2  # the window ends before the wrap
+
+
+def test_a_coil_back_before_deployment_does_not_count():
+    """Droop at 20 N m (paper equations, hub criterion off): the arms start winding back at
+    54.7 s, then deploy at 113 s and stay out; only a coil-back after t_1 fails a member."""
+    base = copy.deepcopy(BASE)
+    base["control"]["torque_max"] = 20.0
+    base["simulation"] = {"t_end": 600.0}
+    st = Study.from_dict(
+        {
+            "base": base,
+            "members": 1,
+            "criteria": {"omega_fraction": None},
+            "dispersed": [
+                {
+                    "path": "system.corner_mass",
+                    "distribution": "uniform",
+                    "lower": 0.999999,
+                    "upper": 1.000001,
+                }
+            ],
+        }
+    )
+    (m,) = run_study(st).members
+    assert m.failed is None and m.figures["t_deployed"] == pytest.approx(113.09, abs=0.01)

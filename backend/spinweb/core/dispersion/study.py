@@ -195,6 +195,17 @@ class Study:
                     raise InvalidInput(
                         at, f"{path} = {value:g} makes the request invalid: {exc.field}: {exc.rule}"
                     ) from exc
+            # and at its median (this catches what an unbounded one would break everywhere,
+            # e.g. a flywheel rate without the flywheel's inertia)
+            mid = float(dist.ppf([0.5])[0])
+            try:
+                _validate_base(kind, with_values(base, {path: mid}), "base")
+            except InvalidInput as exc:
+                raise InvalidInput(
+                    f"{where}.path",
+                    f"{path} = {mid:g} (the median) makes the request invalid: "
+                    f"{exc.field}: {exc.rule}",
+                ) from exc
             dispersed.append(DispersedInput(path, dist, spec.unit, spec.limits))
 
         notes: list[str] = []
