@@ -91,7 +91,7 @@ def droop_limits(run, t_deployed):
 )
 def test_bad_problems_name_the_field(kwargs, field):
     args = {
-        "system": paper_system(),
+        "system": paper_system(arm_model="lagrange"),
         "omega_0": PI_10,
         "limits": {"torque_max": 60.0, "t_deployed_max": 70.0},
     }

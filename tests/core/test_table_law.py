@@ -99,7 +99,7 @@ def test_bad_tables_name_the_field(kwargs, field):
 
 def test_constant_table_is_the_scheduled_law():
     """Until the scheduled law switches off (L = 0.8 H), a constant table is the same law."""
-    system = paper_system()
+    system = paper_system(arm_model="paper")
     sched = simulate(
         system, Control("scheduled", torque=126.0, until_fraction=0.8), 60.0, PI_10, samples=601
     )
@@ -279,7 +279,7 @@ def test_sizing_judges_any_law():
     """``judge_control`` is the sizing search's success test for any law: on a droop law it
     gives ``judge_run``'s verdict on both sides of the least M_max, and on a time table
     through the least droop run's M(t) the same deployment time."""
-    system = paper_system()
+    system = paper_system(arm_model="paper")
     for M in (60.0, 61.0):
         droop = Control("droop", torque_max=M, omega_max=PI_10)
         assert judge_control(system, droop)[0] == judge_run(system, PI_10, M)
