@@ -156,7 +156,7 @@ def test_beats_the_least_droop_law(least_droop):
     L = res.analytical.series["arm_length"]
     after = res.analytical.series["t"] > rp["t_deployed"]
     assert L[after].min() >= 0.95 * system.H * (1.0 - TOL)
-    assert res.model_runs < 1000  # (measured: 194 paper, 236 lagrange)
+    assert res.model_runs < 1000  # (measured: 151 paper, 236 lagrange)
 
 
 def test_droop_parameters_recover_the_sizing_search(least_droop):

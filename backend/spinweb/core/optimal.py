@@ -1,8 +1,9 @@
 """Optimal deployment control of the arms (docs/optimal.md).
 
 The hub torque is a ``table`` law (:class:`~spinweb.core.control.Control`): piecewise-linear
-in time through ``knots`` uniformly spaced over the horizon ``[0, t_end]``, or in the arm length
-L through knots uniformly spaced over ``[L_0, H]`` (a gain schedule: a feedback law). The
+in time through ``knots`` over the horizon ``[0, t_end]`` (graded, ``t_k = t_end (k/(K-1))**1.5``,
+or uniform), or in the arm length L through knots uniformly spaced over ``[L_0, H]`` (a gain
+schedule: a feedback law). The
 decision variables are its torque values. With ``variables="droop"`` they are parameters of the
 droop law (Eq. 7) instead: any of ``torque_max`` (M_max), ``omega_max`` and ``off_time``.
 
