@@ -17,7 +17,8 @@ services:
   api:
     build: .
     image: spinweb:latest
-    command: ["spinweb", "serve", "--host", "0.0.0.0", "--port", "8000", "--workers", "0"]
+    # binds the image's SPINWEB_HOST:SPINWEB_PORT, 0.0.0.0:8000
+    command: ["spinweb", "serve", "--workers", "0"]
     environment:
       <<: *spinweb-env
     ports:
@@ -31,7 +32,7 @@ services:
       redis:
         condition: service_healthy
     healthcheck:
-      test: ["CMD", "python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/api/v1/health', timeout=4).status != 200)"]
+      test: ["CMD", "python", "-c", "import os, sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:%s/api/v1/health' % os.environ.get('SPINWEB_PORT', '8000'), timeout=4).status != 200)"]
       interval: 15s
       timeout: 5s
       retries: 3

@@ -1,5 +1,5 @@
-"""The Dockerfile and compose.yaml, parsed and checked (there is no Docker engine here; the
-same topology runs without containers in test_jobs_cluster.py)."""
+"""The Dockerfile and compose.yaml, parsed and checked (the same topology runs without
+containers in test_jobs_cluster.py; tests/container builds the image and runs it)."""
 
 from __future__ import annotations
 
@@ -77,13 +77,18 @@ def test_dockerfile_runs_as_non_root(dockerfile):
 def test_dockerfile_exec_form_cmd_stopsignal_and_healthcheck(dockerfile):
     cmd = [r for w, r in dockerfile if w == "CMD"][-1]
     argv = json.loads(cmd)  # exec form: a JSON array
-    assert argv[:2] == ["spinweb", "serve"] and "0.0.0.0" in argv
+    assert argv[:2] == ["spinweb", "serve"]
+    # it binds SPINWEB_HOST:SPINWEB_PORT, all interfaces unless the command says otherwise
+    env = " ".join(r for w, r in _stages(dockerfile)[-1]["ins"] if w == "ENV")
+    assert "SPINWEB_HOST=0.0.0.0" in env and "SPINWEB_PORT=8000" in env
+    assert "--host" not in argv or argv[argv.index("--host") + 1] == "0.0.0.0"
     # Huey: SIGINT is the consumer's graceful stop (SIGTERM its immediate one)
     assert [r for w, r in dockerfile if w == "STOPSIGNAL"] == ["SIGINT"]
     (health,) = [r for w, r in dockerfile if w == "HEALTHCHECK"]
     assert "--interval=" in health and "--timeout=" in health
     probe = json.loads(health[health.index("CMD") + 3 :].strip())
     assert "/api/v1/health" in " ".join(probe)
+    assert "SPINWEB_PORT" in " ".join(probe)  # follows the server's port
 
 
 def test_dockerfile_numba_cache_is_writable_and_warmed(dockerfile):
@@ -170,3 +175,17 @@ def test_system_deps_script_is_valid_bash():
     subprocess.run(["bash", "-n", str(script)], check=True)
     text = script.read_text()
     assert "redis-server" in text and "postgresql" in text and "apt-get update" in text
+
+
+def test_container_scripts_are_valid_bash():
+    for name in ("system-deps-container.sh", "container-base.sh"):
+        subprocess.run(["bash", "-n", str(ROOT / "scripts" / name)], check=True)
+    text = (ROOT / "scripts" / "system-deps-container.sh").read_text()
+    assert all(p in text for p in ("podman", "buildah", "debootstrap", "apt-get update"))
+
+
+def test_dockerfile_base_is_a_build_argument_defaulting_to_the_official_image(dockerfile):
+    args = dict(r.split("=", 1) for w, r in dockerfile if w == "ARG" and "=" in r)
+    assert args["BASE_IMAGE"] == "python:${PYTHON_VERSION}-slim-bookworm"
+    assert args["PYTHON_VERSION"] == "3.11"
+    assert [s["from"].split()[0] for s in _stages(dockerfile)] == ["${BASE_IMAGE}"] * 2
