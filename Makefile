@@ -36,7 +36,7 @@ format: install
 	$(BIN)/ruff format backend tests
 	$(BIN)/ruff check --fix backend tests
 
-# system packages the tests need (servers, browser), installed where missing
+# system packages the tests need (servers, browser, container tools), installed where missing
 system-deps:
 	@for f in scripts/system-deps-*.sh; do [ ! -f "$$f" ] || bash "$$f" || exit 1; done
 

@@ -18,7 +18,7 @@ import pytest
 from container_helpers import Container, ContainerSet, Image, cmdline, numba_cache_listing, uids
 from jobs_helpers import Api, free_port, wait_http
 
-from spinweb.schemas.jobs import FE_JOB_EXAMPLE
+from spinweb.schemas.jobs import FE_JOB_EXAMPLE, SIZING_JOB_EXAMPLE
 
 pytestmark = pytest.mark.slow
 
@@ -109,13 +109,14 @@ def test_analytical_run_fig10(served: Served, tmp_path: Path) -> None:
     assert d["warnings"] == host["warnings"]
 
 
-def test_first_fe_job_succeeds_on_the_cache_warmed_at_build_time(
+def test_first_fe_and_sizing_jobs_run_on_the_cache_warmed_at_build_time(
     served: Served, image: Image
 ) -> None:
     """The first FE job compiles nothing: numba writes an index (.nbi) and the code (.nbc) of a
     kernel into NUMBA_CACHE_DIR whenever it compiles one with cache=True (and rewrites the index
     of one it finds stale), and only reads them when it loads; so the cache folder that the
-    image carries must come out of an analytical run and an FE job byte for byte unchanged.
+    image carries must come out of an analytical run, an FE job and a sizing job byte for byte
+    unchanged.
     A Dockerfile without the warm step, a cache that cannot be written or one keyed to other
     source files would leave new or changed files there."""
     before = served.cache_before
@@ -131,6 +132,11 @@ def test_first_fe_job_succeeds_on_the_cache_warmed_at_build_time(
     res = result.json()
     assert len(res["t"]) == FE_JOB_EXAMPLE["params"]["simulation"]["samples"]
     assert res["t"][-1] == pytest.approx(FE_JOB_EXAMPLE["params"]["simulation"]["t_end"])
+    # and a sizing job (its kernels were warmed too), 25 cells of Fig. 14
+    sid = served.api.submit("sizing", SIZING_JOB_EXAMPLE["params"])
+    assert served.api.wait(sid, 180)["status"] == "succeeded"
+    cells = served.api.http.get(f"/api/v1/jobs/{sid}/result").json()["cells"]
+    assert len(cells) == 25 and any(c["found"] for c in cells)
     after = numba_cache_listing(served.container.root(), image.env["NUMBA_CACHE_DIR"])
     assert sorted(after) == sorted(before), "numba compiled: new cache files"
     changed = [k for k in before if after[k] != before[k]]
