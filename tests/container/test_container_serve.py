@@ -18,6 +18,7 @@ import pytest
 from container_helpers import Container, ContainerSet, Image, cmdline, numba_cache_listing, uids
 from jobs_helpers import Api, free_port, wait_http
 
+from spinweb.core._numba import kernel_source_hash
 from spinweb.schemas.jobs import FE_JOB_EXAMPLE, SIZING_JOB_EXAMPLE
 
 pytestmark = pytest.mark.slow
@@ -121,7 +122,10 @@ def test_first_fe_and_sizing_jobs_run_on_the_cache_warmed_at_build_time(
     source files would leave new or changed files there."""
     before = served.cache_before
     assert any(k.endswith(".nbi") for k in before) and any(k.endswith(".nbc") for k in before)
-    folders = {k.split("/", 1)[0].rsplit("_", 1)[0] for k in before}
+    # one folder keyed by the kernels' source (spinweb.core._numba), the same as this checkout's
+    keyed = {k.split("/", 1)[0] for k in before}
+    assert keyed == {f"kernels-{kernel_source_hash()}"}, keyed
+    folders = {k.split("/")[1].rsplit("_", 1)[0] for k in before}
     assert {"core", "fe"} <= folders, folders  # spinweb/core/*.py and spinweb/core/fe/*.py
     jid = served.api.submit("fe", FE_JOB_EXAMPLE["params"])
     job = served.api.wait(jid, 180)
