@@ -103,7 +103,8 @@ class Settings(BaseSettings):
         ge=1,
         description=(
             "Most accepted integrator steps of one analytical run [-]; unset: the core's cap. "
-            "A run that hits it stops early (status < 0); the steps grow with omega t_end."
+            "A run that hits it stops early (status limit_reached, failure max_steps); the "
+            "steps grow with omega t_end."
         ),
     )
 

@@ -16,6 +16,7 @@ HERE = Path(__file__).resolve().parent
     [
         ("bench_analytical.py", "| what | wall time |"),
         ("bench_sizing.py", "| what | wall time |"),
+        ("bench_optimal.py", "| what | wall time |"),
         ("bench_http.py", "| what | this tree |"),  # a uvicorn process, about 15 s
     ],
 )
