@@ -38,6 +38,8 @@ class Limit:
     def check(self, name: str, value: object) -> float:
         """``value`` as a float inside the bounds, or :class:`InvalidInput` naming ``name``
         with the rule (e.g. "must be greater than 0")."""
+        if isinstance(value, str | bytes):  # float("8") would take it
+            raise InvalidInput(name, "must be a number")
         v = finite(name, value)
         u = f" {self.unit}" if self.unit else ""
         if self.integer and v != math.floor(v):
