@@ -181,6 +181,7 @@ def integrate_jit(
     g_old = np.empty(NEV)
     g_new = np.empty(NEV)
     g_tmp = np.empty(NEV)
+    t_cross = np.empty(NEV)
     row = np.empty(NOUT)
 
     mode = mode0
@@ -308,73 +309,39 @@ def integrate_jit(
         t_old = t
         t_new = t + h
         events_jit(t_new, ynew, mode, s, sched_off, P, C, K, t1, work, acc, g_new)
-        # earliest terminal event in the step
+        # where each event function crossed zero in the step (NaN: it did not); the
+        # earliest terminal crossing cuts the step
         k_term = -1
         t_term = t_new
-        for k in range(N_TERMINAL):
+        for k in range(NEV):
+            t_cross[k] = np.nan
             if g_old[k] > 0.0 and g_new[k] <= 0.0:
-                tk = locate_jit(
-                    k,
-                    rc,
-                    t_old,
-                    h,
-                    t_new,
-                    g_old[k],
-                    g_new[k],
-                    mode,
-                    s,
-                    sched_off,
-                    P,
-                    C,
-                    K,
-                    t1,
-                    work,
-                    acc,
-                    g_tmp,
-                    yb,
-                )
-                if k_term < 0 or tk < t_term:
-                    t_term = tk
+                t_cross[k] = locate_jit(
+                    k, rc, t_old, h, t_new, g_old[k], g_new[k], mode, s, sched_off, P, C, K,
+                    t1, work, acc, g_tmp, yb,
+                )  # fmt: skip
+                if k < N_TERMINAL and (k_term < 0 or t_cross[k] < t_term):
+                    t_term = t_cross[k]
                     k_term = k
         t_end_step = t_term if k_term >= 0 else t_new
         # non-terminal events up to the end of the (possibly truncated) step
         for k in range(N_TERMINAL, NEV):
-            if g_old[k] > 0.0 and g_new[k] <= 0.0:
-                tk = locate_jit(
-                    k,
-                    rc,
-                    t_old,
-                    h,
-                    t_new,
-                    g_old[k],
-                    g_new[k],
-                    mode,
-                    s,
-                    sched_off,
-                    P,
-                    C,
-                    K,
-                    t1,
-                    work,
-                    acc,
-                    g_tmp,
-                    yb,
-                )
-                if tk <= t_end_step:
-                    if k == E_REVERSAL:
-                        if info[I_N_REVERSAL] == 0:
-                            info[I_T_REVERSAL] = tk
-                        info[I_N_REVERSAL] += 1
-                    elif k == E_DEPLOYED:
-                        if not math.isfinite(info[I_T_DEPLOYED]):
-                            info[I_T_DEPLOYED] = tk
-                            if judged:
-                                t1 = tk
-                                t_end = min(t_end, K[K_HORIZON] * t1)
-                    elif k == E_COILBACK:
-                        if info[I_N_COILBACK] == 0:
-                            info[I_T_COILBACK] = tk
-                        info[I_N_COILBACK] += 1
+            tk = t_cross[k]
+            if tk <= t_end_step:  # NaN: no crossing
+                if k == E_REVERSAL:
+                    if info[I_N_REVERSAL] == 0:
+                        info[I_T_REVERSAL] = tk
+                    info[I_N_REVERSAL] += 1
+                elif k == E_DEPLOYED:
+                    if not math.isfinite(info[I_T_DEPLOYED]):
+                        info[I_T_DEPLOYED] = tk
+                        if judged:
+                            t1 = tk
+                            t_end = min(t_end, K[K_HORIZON] * t1)
+                elif k == E_COILBACK:
+                    if info[I_N_COILBACK] == 0:
+                        info[I_T_COILBACK] = tk
+                    info[I_N_COILBACK] += 1
         # samples on the grid up to the end of this step
         while k_out < n_grid and t_grid[k_out] <= t_end_step:
             tk = t_grid[k_out]
