@@ -239,6 +239,8 @@ def simulate(
     flywheel_inertia: float | None = None,
     flywheel_omega_0: float | None = None,
     max_steps: int = MAX_STEPS,
+    flywheel_omega_allowable: float | None = None,
+    power_limit: float | None = None,
 ) -> AnalyticalResult:
     """Simulate the arm deployment from ``t = 0`` to ``t_end``.
 
@@ -261,6 +263,12 @@ def simulate(
         ``J_f`` [kg m^2]; with it the result has ``omega_flywheel`` and ``power_flywheel``.
     flywheel_omega_0 : float, optional
         Initial flywheel rate [rad/s]; default: zero total angular momentum.
+    flywheel_omega_allowable : float, optional
+        The disc's allowable rate ``omega_f,max`` [rad/s] (Eq. 9 with its safety factor); a
+        warning when ``|omega_f|`` exceeds it (needs ``flywheel_inertia``).
+    power_limit : float, optional
+        The motor's power limit [W]; a warning when the motor power ``|M (omega_h -
+        omega_f)|`` (``|M omega_h|`` without a flywheel) exceeds it.
 
     Returns
     -------
@@ -273,6 +281,12 @@ def simulate(
         flywheel_inertia = positive("flywheel.inertia", flywheel_inertia)
     if flywheel_omega_0 is not None:
         flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
+    if flywheel_omega_allowable is not None:
+        if flywheel_inertia is None:
+            raise InvalidInput("flywheel.omega_allowable", "needs flywheel.inertia")
+        flywheel_omega_allowable = positive("flywheel.omega_allowable", flywheel_omega_allowable)
+    if power_limit is not None:
+        power_limit = positive("flywheel.power_limit", power_limit)
     P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
     C = control.pack()
     y0, mode0, s0 = initial_state(system, omega_0, L0)
@@ -284,7 +298,60 @@ def simulate(
     n_out = run_kernel(
         y0, mode0, s0, P, C, NOT_JUDGED, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
     )
-    return build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
+    res = build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
+    check_limits(res, flywheel_omega_allowable, power_limit)
+    return res
+
+
+def check_limits(
+    res: AnalyticalResult, omega_allowable: float | None, power_limit: float | None
+) -> None:
+    """Summary values and warnings of the flywheel's stated limits, added to ``res``.
+
+    ``omega_allowable`` [rad/s]: the disc's allowable rate (burst rate over its safety
+    factor); ``power_limit`` [W]: the motor's. The summary gets ``omega_flywheel_allowable``,
+    ``flywheel_rate_margin`` (allowable / peak ``|omega_f|``, < 1 is over),
+    ``power_motor_peak``, ``power_limit`` and ``power_margin``.
+    """
+    s, t = res.summary, res.series["t"]
+
+    def worst(a: np.ndarray) -> tuple[float, float]:
+        """(peak of |a|, its time); NaN when a has no finite value."""
+        if not a.size or not np.isfinite(a).any():
+            return math.nan, math.nan
+        k = int(np.nanargmax(np.abs(a)))
+        return float(abs(a[k])), float(t[k])
+
+    if omega_allowable is not None and "omega_flywheel" in res.series:
+        wf = res.series["omega_flywheel"]
+        peak, t_peak = worst(wf)
+        s["omega_flywheel_allowable"] = omega_allowable
+        s["flywheel_rate_margin"] = omega_allowable / peak if peak > 0 else None
+        over = np.abs(wf) > omega_allowable
+        if over.any():
+            t_over = float(t[np.argmax(over)])
+            res.warnings.append(
+                f"flywheel over its allowable rate: |omega_f| exceeds omega_f,max = "
+                f"{omega_allowable:.4g} rad/s from t = {t_over:.4g} s and peaks at "
+                f"{peak:.4g} rad/s (x{peak / omega_allowable:.3g}) at t = {t_peak:.4g} s; the "
+                "disc would burst: give it more inertia J_f (thicker or larger), or less torque"
+            )
+    if power_limit is not None:
+        name = "power_motor" if "omega_flywheel" in res.series else "power_hub"
+        pm = res.series[name]
+        peak, t_peak = worst(pm)
+        s["power_motor_peak"] = peak if math.isfinite(peak) else None
+        s["power_limit"] = power_limit
+        s["power_margin"] = power_limit / peak if peak > 0 else None
+        over = pm > power_limit
+        if over.any():
+            t_over = float(t[np.argmax(over)])
+            what = "|M (omega_h - omega_f)|" if name == "power_motor" else "|M omega_h|"
+            res.warnings.append(
+                f"over the power limit: the motor power {what} exceeds {power_limit:.4g} W "
+                f"from t = {t_over:.4g} s and peaks at {peak:.4g} W (x{peak / power_limit:.3g}) "
+                f"at t = {t_peak:.4g} s"
+            )
 
 
 def tolerance_scales(system: System, control: Control, omega_0: float, rtol: float) -> np.ndarray:
@@ -473,4 +540,6 @@ def simulate_request(request: Mapping[str, Any]) -> AnalyticalResult:
         rtol=sim.get("rtol", DEFAULT_RTOL),
         flywheel_inertia=fly.get("inertia"),
         flywheel_omega_0=fly.get("omega_0"),
+        flywheel_omega_allowable=fly.get("omega_allowable"),
+        power_limit=fly.get("power_limit"),
     )

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, model_validator
 
 from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
 from .control import ControlSpec
+from .flywheel import MaterialSpec
 from .system import PAPER_SYSTEM, SystemSpec
 
 
@@ -61,6 +62,51 @@ class SimulationFlywheel(RequestModel):
             "J_f omega_f0 = -J_s0 omega_0 (Eq. 3)."
         ),
     )
+    omega_allowable: Number | None = Field(
+        None,
+        gt=0,
+        description=(
+            "The disc's allowable rate omega_f,max [rad/s], > 0 (its burst rate over the "
+            "safety factor): a warning when |omega_f| exceeds it. Or give material and radius "
+            "instead; null with neither: not checked."
+        ),
+    )
+    material: MaterialSpec | None = Field(
+        None,
+        description="Disc material: with radius and safety_factor, omega_f,max from Eq. 9.",
+    )
+    radius: Number | None = Field(
+        None, gt=0, description="Disc radius r_f [m], > 0 (with material)."
+    )
+    safety_factor: Number = Field(
+        1.0, ge=1, description="Stress safety factor SF of Eq. 9 [-], >= 1 (with material)."
+    )
+    power_limit: Number | None = Field(
+        None,
+        gt=0,
+        description=(
+            "The motor's power limit [W], > 0: a warning when the motor power "
+            "|M (omega_h - omega_f)| exceeds it; null: not checked."
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _one_rate_limit(self) -> SimulationFlywheel:
+        if (self.material is None) != (self.radius is None):
+            raise ValueError("give material and radius together (Eq. 9 needs both)")
+        if self.material is not None and self.omega_allowable is not None:
+            raise ValueError("give either omega_allowable or material and radius, not both")
+        return self
+
+    def allowable_rate(self) -> float | None:
+        """omega_f,max [rad/s]: given, or Eq. 9 of material and radius; None if neither."""
+        if self.omega_allowable is not None:
+            return float(self.omega_allowable)
+        if self.material is None or self.radius is None:
+            return None
+        from spinweb.core.flywheel import omega_allowable
+
+        return omega_allowable(self.material.to_core(), self.radius, self.safety_factor)
 
 
 FIG10_DROOP = {

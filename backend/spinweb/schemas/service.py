@@ -147,6 +147,12 @@ def simulate(
         extra["flywheel_inertia"] = req.flywheel.inertia
         if req.flywheel.omega_0 is not None:
             extra["flywheel_omega_0"] = req.flywheel.omega_0
+        with _reported(lambda field: ("flywheel",)):
+            allowable = req.flywheel.allowable_rate()
+        if allowable is not None:
+            extra["flywheel_omega_allowable"] = allowable
+        if req.flywheel.power_limit is not None:
+            extra["power_limit"] = req.flywheel.power_limit
     with _reported(_simulate_loc):
         return _core_simulate(
             system,
