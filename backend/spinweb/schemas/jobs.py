@@ -75,6 +75,20 @@ class JobCreated(ResultModel):
     status: JobStatus = Field(description="'queued' [-].")
 
 
+class JobEstimate(ResultModel):
+    """Answer of ``POST /api/v1/jobs/estimate``: the cost of a job that was not queued."""
+
+    kind: JobKind = Field(description="fe, fe_ensemble or sizing [-].")
+    estimate: dict[str, Any] = Field(
+        description="fe: nodes, elements, time_step [s], stable_time_step [s], steps, "
+        "node_steps, element_steps, memory_bytes, wall_time_estimate [s]; fe_ensemble: the "
+        "same for all members together, and members; sizing: cells [-]."
+    )
+    max_fe_node_steps: float | None = Field(
+        description="The server's limit SPINWEB_MAX_FE_NODE_STEPS on nodes x steps [-]."
+    )
+
+
 class JobInfo(ResultModel):
     """A job as ``GET /api/v1/jobs/{id}`` shows it (times are ISO 8601 UTC)."""
 

@@ -27,6 +27,7 @@ from spinweb.schemas.jobs import (
     JobCreate,
     JobCreated,
     JobDetail,
+    JobEstimate,
     JobInfo,
     JobKind,
     JobList,
@@ -171,6 +172,23 @@ def create_job(
         )
     response.headers["Location"] = f"{request.url.path.rstrip('/')}/{job.id}"
     return JobCreated(id=job.id, status=job.status)  # type: ignore[arg-type]
+
+
+@router.post(
+    "/estimate",
+    response_model=JobEstimate,
+    summary="Check a job body and estimate its cost, without queueing it",
+    responses={200: {"description": "The params are valid; the estimate."}, **_422},
+)
+def estimate_job(req: JobCreate, settings: SettingsDep) -> JobEstimate:
+    """The same checks as `POST /jobs` (422 naming the field, or the size limit with the
+    estimate), but nothing is queued: `fe` answers nodes, elements, time step, steps,
+    node-steps and the expected wall time [s] of one worker; `fe_ensemble` the same for all
+    members; `sizing` the number of cells."""
+    _, estimate = check_job(req.kind, req.params, max_fe_node_steps=settings.max_fe_node_steps)
+    return JobEstimate(
+        kind=req.kind, estimate=estimate, max_fe_node_steps=settings.max_fe_node_steps
+    )
 
 
 @router.get("", response_model=JobList, summary="List jobs, newest first")
