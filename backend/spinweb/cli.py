@@ -99,10 +99,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         _write(args.csv, result.to_csv())
     for warning in getattr(result, "warnings", []) or []:
         print(f"warning: {warning}", file=sys.stderr)
+    print(_summary_line("simulate", result.summary, args), file=sys.stderr)
     if int(result.status) < 0:
         print(f"error: the integration failed: {result.message}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _num(v: Any, unit: str) -> str:
+    return "-" if v is None else f"{v:.4g} {unit}"
+
+
+def _summary_line(command: str, summary: dict[str, Any], args: argparse.Namespace) -> str:
+    """``simulate: t_1 = 55.03 s, omega_h,min = 0.02906 rad/s; wrote out/a.json``."""
+    t1 = summary.get("t_deployed")
+    parts = [
+        f"t_1 = {_num(t1, 's') if t1 is not None else 'never (not deployed)'}",
+        f"omega_h,min = {_num(summary.get('omega_hub_min'), 'rad/s')}",
+    ]
+    if "deployed" in summary:  # the FE verdict
+        parts.append("deployed" if summary["deployed"] else "not deployed")
+    files = [f for f in (args.output, getattr(args, "csv", None)) if f and f != "-"]
+    where = f"; wrote {', '.join(files)}" if files else ""
+    return f"{command}: {', '.join(parts)}{where}"
 
 
 def _cmd_small(args: argparse.Namespace) -> int:
@@ -214,6 +233,7 @@ def _cmd_fe(args: argparse.Namespace) -> int:
     _write_result(args, result)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
+    print(_summary_line("fe", result.summary, args), file=sys.stderr)
     if result.status != "succeeded":
         print(f"error: the FE run {result.status}: {result.message}", file=sys.stderr)
         return EXIT_FAILED
@@ -346,7 +366,11 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``spinweb``."""
     parser = argparse.ArgumentParser(
         prog="spinweb",
-        description="Spin deployment of square space webs: analytical model, budgets, flywheel.",
+        description="Spin deployment of square space webs: the analytical arm model, "
+        "deployment budgets, flywheel sizing, the Fig. 14 torque and power search, mission "
+        "sizing, the 3D finite-element model, and the REST API with its page and job workers.",
+        epilog="REQ.json is the body of the matching REST request (docs/api.md); "
+        "'spinweb COMMAND --help' for a command's options.",
     )
     parser.add_argument("--version", action="version", version=f"spinweb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -355,22 +379,34 @@ def build_parser() -> argparse.ArgumentParser:
         sub,
         "simulate",
         _cmd_simulate,
-        "run the analytical model (body of POST /api/v1/analytical/simulate)",
-        "Run the analytical 3-DOF model on REQ (JSON, '-' for stdin).",
+        "analytical 3-DOF arm model, one run",
+        "Run the analytical 3-DOF model on REQ (the body of POST /api/v1/analytical/simulate; "
+        "'-' for stdin). A one-line summary goes to stderr.",
         csv="also write the time series as CSV",
     )
-    for name, body in (("budgets", "POST /api/v1/budgets"), ("flywheel", "POST /api/v1/flywheel")):
-        _request_command(sub, name, _cmd_small, f"{name} (body of {body})", f"{name} of REQ.")
-    for name, body in (
-        ("sizing", "POST /api/v1/sizing/torque-power, any grid size"),
-        ("mission", "POST /api/v1/sizing/mission, any grid size"),
+    for name, help_, body in (
+        ("budgets", "momentum and energy budgets of a free deployment", "POST /api/v1/budgets"),
+        ("flywheel", "size the counter-rotating flywheel disc", "POST /api/v1/flywheel"),
+    ):
+        _request_command(sub, name, _cmd_small, help_, f"{help_.capitalize()} (body of {body}).")
+    for name, help_, body in (
+        (
+            "sizing",
+            "least torque and power over a grid (Fig. 14)",
+            "POST /api/v1/sizing/torque-power, any grid size",
+        ),
+        (
+            "mission",
+            "designs that meet a mission's limits",
+            "POST /api/v1/sizing/mission, any grid size",
+        ),
     ):
         p = _request_command(
             sub,
             name,
             _cmd_grid,
-            f"{name} (body of {body})",
-            f"{name} of REQ.",
+            help_,
+            f"{help_.capitalize()} (body of {body}).",
             csv="also write one row per cell as CSV",
         )
         p.add_argument("--workers", type=int, default=None, help="threads (default: cores)")
@@ -378,8 +414,9 @@ def build_parser() -> argparse.ArgumentParser:
         sub,
         "fe",
         _cmd_fe,
-        "run the 3D finite-element model (the params of an fe job)",
-        "Run the explicit FE deployment of REQ (JSON: an fe job's params).",
+        "3D finite-element deployment (an fe job's params)",
+        "Run the explicit FE deployment of REQ (JSON: an fe job's params). A one-line "
+        "summary goes to stderr.",
         csv="also write the time series as CSV",
     )
     p.add_argument(
@@ -404,7 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "serve",
-        help="serve the REST API, the page and local job workers",
+        help="serve the REST API, the page and job workers",
         description="Serve the REST API and the page, with SPINWEB_WORKERS local workers.",
     )
     p.add_argument("--host", default=None, help="bind address (default SPINWEB_HOST, 127.0.0.1)")
@@ -425,7 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "worker",
-        help="run a job worker for the configured queue",
+        help="a job worker for the configured queue",
         description="Run jobs from SPINWEB_QUEUE_URL, records in SPINWEB_DATABASE_URL. "
         "SIGINT stops gracefully (running jobs go back to the queue), SIGTERM at once.",
     )
