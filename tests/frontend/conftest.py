@@ -57,10 +57,11 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     env = dict(os.environ)
     for k in [k for k in env if k.startswith("SPINWEB_")]:
         del env[k]
+    # NUMBA_CACHE_DIR passes through if set; else the server uses spinweb's default cache,
+    # the one the CLI and make use
     env.update(
         SPINWEB_DATA_DIR=str(data),
         SPINWEB_HEARTBEAT_INTERVAL="0.25",  # progress written 4 times a second
-        NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR", str(ROOT / ".numba_cache")),
         PYTHONUNBUFFERED="1",
     )
     log = open(data / "server.log", "w")

@@ -24,7 +24,6 @@ import pytest
 
 from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
-ROOT = Path(__file__).resolve().parents[2]
 SPINWEB = Path(sys.executable).with_name("spinweb")
 
 # fast timings for the tests (defaults: 2 s heartbeat, 60 s timeout; docs/deploy.md)
@@ -50,7 +49,6 @@ def free_port() -> int:
 def clean_env(**extra: str) -> dict[str, str]:
     """This environment without any SPINWEB_* variable, plus ``extra``."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("SPINWEB_")}
-    env.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".numba_cache"))
     env.update(extra)
     return env
 
