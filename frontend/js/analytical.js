@@ -1,15 +1,17 @@
 // Analytical panel: the 3-DOF arm model (Eqs. 10-29), paper presets, stacked graphs, overlays.
 import { post } from './api.js';
 import { Form, PI10, controlFields, matchPreset, simulationFields, systemFields } from './form.js';
-import { button, buttons, dataTable, scaffold, statusLine, warningsList } from './layout.js';
+import { button, buttons, dataTable, scaffold, setEnabled, staleMarker, statusLine, warningsList } from './layout.js';
 import { COLORS, stacked } from './plots.js';
 import { download, el, fmt, seriesCSV } from './util.js';
 
+// the paper's figures use its printed arm equations (arm model "paper"); the default is lagrange
+const PAPER = { 'system.arm_model': 'paper' };
 export const PRESETS = {
-  fig10: { name: 'Fig. 10 — droop, 126 N m, π/10 rad/s', values: {} },
-  fig7: { name: 'Fig. 7 — uncontrolled from π/10 rad/s', values: { 'control.law': 'none', 'simulation.omega_0': PI10 } },
-  fig9: { name: 'Fig. 9 — spin-up to π/10 rad/s over 75 s', values: { 'control.law': 'spin_up', 'control.ramp_time': '75' } },
-  fig13: { name: 'Fig. 13 — droop, torque off at 100 s', values: { 'control.off_time': '100' } },
+  fig10: { name: 'Fig. 10 — droop, 126 N m, π/10 rad/s', values: { ...PAPER } },
+  fig7: { name: 'Fig. 7 — no control, from π/10 rad/s', values: { ...PAPER, 'control.law': 'none', 'simulation.omega_0': PI10 } },
+  fig9: { name: 'Fig. 9 — spin-up to π/10 in 75 s', values: { ...PAPER, 'control.law': 'spin_up', 'control.ramp_time': '75' } },
+  fig13: { name: 'Fig. 13 — droop, torque off at 100 s', values: { ...PAPER, 'control.off_time': '100' } },
 };
 
 export const ROWS = [
@@ -35,16 +37,27 @@ export const SUMMARY_COLUMNS = [
   { key: 'energy_hub', label: 'E<sub>h</sub>', unit: 'J' },
   {
     key: 'flags', label: 'flags', value: (r) => {
-      const f = [];
-      if (r.hub_reversed) f.push(`hub reversed${r.t_hub_reversal != null ? ` at ${fmt(r.t_hub_reversal)} s` : ''}`);
-      if (r.coiled_back) f.push('coiled back');
-      if (r.slack) f.push('slack arm');
+      const f = flags(r);
       return f.length ? f.join(', ') : 'none';
     },
   },
 ];
 
+/** The failure flags of a summary, as short texts. */
+export function flags(r) {
+  const f = [];
+  if (r.hub_reversed) f.push(`hub reversed${r.t_hub_reversal != null ? ` at ${fmt(r.t_hub_reversal)} s` : ''}`);
+  if (r.coiled_back) f.push('coiled back');
+  if (r.slack) f.push('slack arm');
+  if (r.flywheel_rate_margin != null && r.flywheel_rate_margin < 1) f.push(`disc over its allowable rate (×${fmt(1 / r.flywheel_rate_margin, 3)})`);
+  if (r.power_margin != null && r.power_margin < 1) f.push(`over the power limit (×${fmt(1 / r.power_margin, 3)})`);
+  return f;
+}
+
 const MAX_RUNS = 8;
+
+const fw = (r) => r['flywheel.enabled'] === 'true';
+const fwCheck = (kind) => (r) => fw(r) && r['flywheel.check'] === kind;
 
 export function create(section, { saveURL, params }) {
   const { inputs, results } = scaffold(section, {
@@ -62,8 +75,20 @@ export function create(section, { saveURL, params }) {
         title: 'Flywheel (optional)',
         fields: [
           { key: 'flywheel.enabled', label: 'Counter-rotating flywheel', unit: '–', def: 'false', type: 'checkbox', send: false },
-          { key: 'flywheel.inertia', label: 'Inertia', sym: 'J<sub>f</sub>', unit: 'kg m²', def: '6.26', when: (r) => r['flywheel.enabled'] === 'true' },
-          { key: 'flywheel.omega_0', label: 'Initial rate', sym: 'ω<sub>f0</sub>', unit: 'rad/s', def: '', optional: true, placeholder: 'zero total momentum', when: (r) => r['flywheel.enabled'] === 'true' },
+          { key: 'flywheel.inertia', label: 'Inertia', sym: 'J<sub>f</sub>', unit: 'kg m²', def: '6.26', when: fw },
+          { key: 'flywheel.omega_0', label: 'Initial rate', sym: 'ω<sub>f0</sub>', unit: 'rad/s', def: '', optional: true, placeholder: 'zero total momentum', when: fw },
+          {
+            key: 'flywheel.check', label: 'Disc rate limit', unit: '–', def: 'material', type: 'select', send: false, when: fw,
+            options: [['material', 'Eq. 9: material, r_f'], ['rate', 'a given ω_f,max'], ['none', 'not checked']],
+            help: 'warn when |ω_f| exceeds the disc\'s allowable rate',
+          },
+          { key: 'flywheel.material.density', label: 'Density', sym: 'ρ', unit: 'kg/m³', def: '4450', when: fwCheck('material') },
+          { key: 'flywheel.material.poisson_ratio', label: 'Poisson\'s ratio', sym: 'ν', unit: '–', def: '0.33', when: fwCheck('material') },
+          { key: 'flywheel.material.ultimate_strength', label: 'Ultimate strength', sym: 'σ', unit: 'Pa', def: '900e6', when: fwCheck('material') },
+          { key: 'flywheel.radius', label: 'Disc radius', sym: 'r<sub>f</sub>', unit: 'm', def: '0.4', when: fwCheck('material') },
+          { key: 'flywheel.safety_factor', label: 'Safety factor', sym: 'SF', unit: '–', def: '1.3', when: fwCheck('material') },
+          { key: 'flywheel.omega_allowable', label: 'Allowable disc rate', sym: 'ω<sub>f,max</sub>', unit: 'rad/s', def: '', when: fwCheck('rate'), help: 'Budgets & flywheel gives it (Eq. 9)' },
+          { key: 'flywheel.power_limit', label: 'Motor power limit', sym: 'P<sub>lim</sub>', unit: 'W', def: '', optional: true, omitEmpty: true, placeholder: 'not checked', when: fw },
         ],
       },
     ],
@@ -87,7 +112,7 @@ export function create(section, { saveURL, params }) {
   form.element.append(buttons(
     runBtn,
     el('label', { class: 'inline', for: 'a-overlay' }, overlay, ' overlay on earlier runs'),
-    button('Clear runs', () => { runs.length = 0; render(); }, { id: 'a-clear' }),
+    button('Clear runs', () => { runs.length = 0; stale.clear(); render(); }, { id: 'a-clear' }),
   ));
   inputs.append(el('div', { class: 'preset' }, el('label', { for: 'a-preset', text: 'Paper case' }), preset), form.element);
 
@@ -95,32 +120,44 @@ export function create(section, { saveURL, params }) {
   const runList = el('ul', { class: 'runs', 'aria-label': 'Runs' });
   const plot = el('div', { id: 'a-plot', class: 'plot plot-stacked', role: 'img', 'aria-label': 'Stacked time histories of L_a, alpha, omega_h, omega_c, M_h, N and P_h' });
   const summary = el('div', { class: 'summary' });
-  const exports = buttons(
+  const exportBtns = [
     button('Export JSON', () => exportRun('json'), { id: 'a-export-json', title: 'The latest run, request and result' }),
     button('Export CSV', () => exportRun('csv'), { id: 'a-export-csv', title: 'The latest run\'s time series' }),
-    button('Export all runs (JSON)', () => download('spinweb-analytical-runs.json', JSON.stringify(runs.map(({ request, result, name }) => ({ name, request, result })), null, 1))),
-  );
-  results.append(status.node, runList, plot, el('h3', { text: 'Summary' }), summary, exports);
+    button('Export all runs (JSON)', () => download('spinweb-analytical-runs.json', JSON.stringify(runs.map(({ request, result, name }) => ({ name, request, result })), null, 1)), { id: 'a-export-all', title: 'Every run shown, requests and results' }),
+  ];
+  const stale = staleMarker(results);
+  results.append(status.node, runList, plot, el('h3', { text: 'Summary' }), summary, buttons(...exportBtns));
 
   const runs = [];
   let counter = 0;
   let controller = null;
 
+  // what sets the run apart: the law and its parameters, then every other input that differs
+  // from the form's defaults (arm model, flywheel, hub radius, ...); a preset by its name
   function label(body) {
-    const c = body.control || {};
     const p = PRESETS[preset.value];
     if (p) return p.name;
+    const c = body.control || {};
     const parts = [c.law];
     if (c.law === 'droop') parts.push(`M_max ${fmt(c.torque_max)} N m, ω_max ${fmt(c.omega_max)} rad/s${c.off_time != null ? `, off ${fmt(c.off_time)} s` : ''}`);
     if (c.law === 'spin_up') parts.push(`ω_max ${fmt(c.omega_max)} rad/s, Δt ${fmt(c.ramp_time)} s`);
     if (c.law === 'scheduled') parts.push(`M ${fmt(c.torque)} N m to ${fmt(c.until_fraction)} H`);
-    if (body.simulation?.omega_0 != null) parts.push(`ω_0 ${fmt(body.simulation.omega_0)} rad/s`);
-    parts.push(`r_h ${fmt(body.system?.hub_radius)} m`);
-    return parts.join(' · ');
+    const rest = form.changes((k) => k.startsWith('control.') || k === 'flywheel.enabled' || k.startsWith('flywheel.'));
+    if (body.flywheel) rest.push(`flywheel J_f ${fmt(body.flywheel.inertia)} kg m²`);
+    return [...parts, ...rest].join(' · ');
   }
+
+  const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
 
   async function run() {
     const body = form.body();
+    const twin = runs.find((r) => same(r.request, body));
+    if (twin && !form.hasErrors()) {
+      // the same inputs as a run on screen: no second, identical run
+      stale.clear();
+      status.ok(`Run #${twin.id} has these inputs and is shown already; change an input to add a run.`);
+      return;
+    }
     form.clearErrors();
     if (controller) controller.abort();
     controller = new AbortController();
@@ -135,6 +172,7 @@ export function create(section, { saveURL, params }) {
       const color = COLORS.find((c) => !used.has(c)) || COLORS[counter % COLORS.length];
       runs.push({ id: counter, name: `#${counter} ${label(body)}`, color, request: body, result });
       while (runs.length > MAX_RUNS) runs.shift();
+      stale.clear();
       status.ok(`${result.message || 'Done.'} (${((performance.now() - t0) / 1000).toFixed(2)} s, ${result.t.length} samples)`);
       render();
     } catch (err) {
@@ -145,12 +183,19 @@ export function create(section, { saveURL, params }) {
       } else {
         status.error(err.message);
       }
+      if (runs.length) stale.set(`Out of date: the runs below are of earlier inputs; the latest inputs were rejected${err.status === 422 ? ' (see the messages at the fields)' : ''}.`);
     } finally {
       runBtn.disabled = false;
     }
   }
 
   form.element.addEventListener('submit', (e) => { e.preventDefault(); run(); });
+  // corrected back to the inputs of a run on screen: the runs are no longer out of date
+  const recheck = () => {
+    if (!stale.node.hidden && runs.some((r) => same(r.request, form.body()))) { stale.clear(); status.clear(); }
+  };
+  form.element.addEventListener('input', recheck);
+  form.element.addEventListener('change', recheck);
 
   function exportRun(kind) {
     const r = runs[runs.length - 1];
@@ -160,6 +205,7 @@ export function create(section, { saveURL, params }) {
   }
 
   function render() {
+    setEnabled(exportBtns, runs.length > 0, 'Nothing to export yet: run the model first.');
     runList.replaceChildren(...runs.map((r) => el('li', {},
       el('span', { class: 'swatch', style: `background:${r.color}` }),
       el('span', { class: 'run-name', text: r.name }),
@@ -183,7 +229,7 @@ export function create(section, { saveURL, params }) {
       [{ key: 'name', label: 'run', value: (r) => el('span', { class: 'run-cell' }, el('span', { class: 'swatch', style: `background:${r.color}` }), r.name) },
         ...SUMMARY_COLUMNS.map((c) => ({ ...c, value: c.value ? (r) => c.value(r.result.summary || {}) : (r) => r.result.summary?.[c.key] }))],
       runs,
-      { rowClass: (r) => (r.result.summary?.hub_reversed || r.result.summary?.coiled_back || r.result.summary?.slack ? 'bad' : '') },
+      { rowClass: (r) => (flags(r.result.summary || {}).length ? 'bad' : ''), cards: true },
     ));
     summary.append(el('p', { class: 'note', text: 't₁ is the first time L ≥ 0.95 H (dotted lines in the graphs).' }));
     for (const r of runs) {

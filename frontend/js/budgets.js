@@ -1,8 +1,8 @@
 // Budgets & flywheel panel: Eqs. 1-4 of a free deployment, flywheel disc sizing (Eqs. 8-9).
 import { post } from './api.js';
 import { Form, systemFields } from './form.js';
-import { button, buttons, kvTable, scaffold, statusLine } from './layout.js';
-import { CONFIG, baseLayout, react } from './plots.js';
+import { button, buttons, kvTable, scaffold, setEnabled, staleMarker, statusLine } from './layout.js';
+import { CONFIG, axis, baseLayout, logTicks, react } from './plots.js';
 import { download, el, figure, fmt, recordsCSV } from './util.js';
 
 /* global Plotly */
@@ -69,13 +69,15 @@ export function create(section, { saveURL, params }) {
   const plotBudget = el('div', { id: 'b-plot-budget', class: 'plot', role: 'img', 'aria-label': 'Inertia and energy before and after deployment' });
   const plotFlywheel = el('div', { id: 'b-plot-flywheel', class: 'plot', role: 'img', 'aria-label': 'Required disc rate against thickness, with the allowable rate' });
   let last = null;
-  const exports = buttons(
-    button('Export JSON', () => last && download('spinweb-budgets-flywheel.json', JSON.stringify(last, null, 1)), { id: 'b-export-json' }),
-    button('Export CSV', () => last && download('spinweb-budgets-flywheel.csv', recordsCSV(flat(last)), 'text/csv'), { id: 'b-export-csv' }),
-  );
+  const exportBtns = [
+    button('Export JSON', () => last && download('spinweb-budgets-flywheel.json', JSON.stringify(last, null, 1)), { id: 'b-export-json', title: 'Requests and results' }),
+    button('Export CSV', () => last && download('spinweb-budgets-flywheel.csv', recordsCSV(flat(last)), 'text/csv'), { id: 'b-export-csv', title: 'Every quantity with its unit' }),
+  ];
+  setEnabled(exportBtns, false, 'Nothing to export yet: press Compute first.');
+  const stale = staleMarker(results);
   results.append(status.node, verdict, tables, el('div', { class: 'plot-grid' },
     figure('Free deployment: stowed (s0) and deployed (s1)', plotBudget),
-    figure('Flywheel: required disc rate against thickness', plotFlywheel)), exports);
+    figure('Flywheel: required disc rate against thickness', plotFlywheel)), buttons(...exportBtns));
 
   function flat(d) {
     const rows = [];
@@ -87,6 +89,11 @@ export function create(section, { saveURL, params }) {
 
   async function run() {
     const body = form.body();
+    if (last && JSON.stringify(last.body) === JSON.stringify(body) && !form.hasErrors()) {
+      stale.clear();
+      status.ok('These inputs are the ones shown: the results are up to date.');
+      return;
+    }
     form.clearErrors();
     status.busy('Computing…');
     runBtn.disabled = true;
@@ -103,13 +110,22 @@ export function create(section, { saveURL, params }) {
         form.showServerErrors(detail.filter((d) => { const k = JSON.stringify(d.loc) + d.msg; if (seen.has(k)) return false; seen.add(k); return true; }));
         status.error('The server rejected some inputs: see the messages at the fields.');
       } else status.error(errs[0].message);
+      if (last) stale.set('Out of date: the results below are of earlier inputs; the latest inputs were rejected.');
       return;
     }
     last = { request: { budgets: bBody, flywheel: fBody }, budgets: b.value, flywheel: f.value };
+    Object.defineProperty(last, 'body', { value: body, enumerable: false }); // not exported
+    stale.clear();
+    setEnabled(exportBtns, true);
     status.ok('Done.');
     render(body);
   }
   form.element.addEventListener('submit', (e) => { e.preventDefault(); run(); });
+  const recheck = () => {
+    if (last && !stale.node.hidden && JSON.stringify(last.body) === JSON.stringify(form.body())) { stale.clear(); status.clear(); }
+  };
+  form.element.addEventListener('input', recheck);
+  form.element.addEventListener('change', recheck);
 
   function render(body) {
     const { budgets, flywheel } = last;
@@ -159,17 +175,28 @@ export function create(section, { saveURL, params }) {
     const lo = Math.min(t0, tmin) / 3;
     const hi = Math.max(t0, tmin) * 3;
     const ts = Array.from({ length: 60 }, (_, i) => lo * (hi / lo) ** (i / 59));
+    const req = ts.map((t) => (flywheel.omega_required * t0) / t);
+    const wmax = flywheel.omega_allowable;
+    const yLo = Math.min(...req, wmax);
+    const yHi = Math.max(...req, wmax);
+    const tminMM = tmin * 1000;
     react(plotFlywheel, [
-      { type: 'scatter', mode: 'lines', name: 'required ω<sub>f1</sub>(t)', x: ts.map((t) => t * 1000), y: ts.map((t) => (flywheel.omega_required * t0) / t), line: { color: '#1f77b4' }, hovertemplate: '%{y:.4g} rad/s' },
-      { type: 'scatter', mode: 'lines', name: 'allowable ω<sub>f,max</sub>', x: [lo * 1000, hi * 1000], y: [flywheel.omega_allowable, flywheel.omega_allowable], line: { color: '#d62728', dash: 'dash' }, hovertemplate: '%{y:.4g} rad/s' },
-      { type: 'scatter', mode: 'markers', name: 'this disc', x: [t0 * 1000], y: [flywheel.omega_required], marker: { size: 10, color: ok ? '#2ca02c' : '#d62728', symbol: ok ? 'circle' : 'x' }, hovertemplate: 't = %{x:.4g} mm: %{y:.4g} rad/s' },
-      { type: 'scatter', mode: 'markers', name: 't<sub>min</sub>', x: [tmin * 1000], y: [flywheel.omega_allowable], marker: { size: 9, color: '#444', symbol: 'diamond-open' }, hovertemplate: 't_min = %{x:.4g} mm' },
+      { type: 'scatter', mode: 'lines', name: 'required ω<sub>f1</sub>(t)', x: ts.map((t) => t * 1000), y: req, line: { color: '#1f77b4' }, hovertemplate: '%{y:.4g} rad/s' },
+      { type: 'scatter', mode: 'lines', name: 'allowable ω<sub>f,max</sub>', x: [lo * 1000, hi * 1000], y: [wmax, wmax], line: { color: '#d62728', dash: 'dash' }, hovertemplate: '%{y:.4g} rad/s' },
+      { type: 'scatter', mode: 'markers', name: `this disc, t = ${fmt(t0 * 1000)} mm`, x: [t0 * 1000], y: [flywheel.omega_required], marker: { size: 10, color: ok ? '#2ca02c' : '#d62728', symbol: ok ? 'circle' : 'x' }, hovertemplate: 't = %{x:.4g} mm: %{y:.4g} rad/s' },
+      { type: 'scatter', mode: 'markers', name: `t<sub>min</sub> = ${fmt(tminMM)} mm`, x: [tminMM], y: [wmax], marker: { size: 9, color: '#444', symbol: 'diamond-open' }, hovertemplate: 't_min = %{x:.4g} mm' },
     ], baseLayout({
-      height: 320, hovermode: 'closest',
+      height: 330, hovermode: 'closest',
       margin: { l: 64, r: 12, t: 10, b: 96 },
       legend: { orientation: 'h', x: 0, y: -0.3, yanchor: 'top', font: { size: 11 } },
-      xaxis: { type: 'log', title: { text: 'disc thickness t [mm]' }, showline: true, mirror: true, linecolor: '#444', gridcolor: '#e8e8e8' },
-      yaxis: { type: 'log', title: { text: 'disc rate [rad/s]' }, showline: true, mirror: true, linecolor: '#444', gridcolor: '#e8e8e8' },
+      xaxis: axis({ type: 'log', title: { text: 'disc thickness t [mm]', standoff: 4 }, ...logTicks(lo * 1000, hi * 1000) }),
+      yaxis: axis({ type: 'log', title: { text: 'disc rate [rad/s]' }, ...logTicks(yLo, yHi) }),
+      // t_min: a dotted line down to the axis and its value written out
+      shapes: [{ type: 'line', xref: 'x', yref: 'paper', x0: tminMM, x1: tminMM, y0: 0, y1: 1, line: { color: '#444', width: 1, dash: 'dot' } }],
+      annotations: [{
+        xref: 'x', yref: 'paper', x: Math.log10(tminMM), y: 0.98, yanchor: 'top', xanchor: 'left', xshift: 4, showarrow: false,
+        text: `t<sub>min</sub> = ${fmt(tminMM)} mm`, font: { size: 11, color: '#333' }, bgcolor: 'rgba(255,255,255,0.85)',
+      }],
     }), CONFIG);
   }
 

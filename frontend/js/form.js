@@ -41,9 +41,55 @@ export class Form {
       this.element.append(fs);
     }
     this.element.append(this.formError);
-    this.element.addEventListener('input', () => { this.refresh(); this.onInput(); });
-    this.element.addEventListener('change', () => { this.refresh(); this.onInput(); });
+    // an edited field's error is about the value it had: clear it (and the form's messages)
+    const edited = (e) => {
+      const key = e.target?.name;
+      if (key && this.errors.has(key)) this.clearFieldError(key);
+      this.clearFormMessages();
+    };
+    this.element.addEventListener('input', (e) => { edited(e); this.refresh(); this.onInput(); });
+    this.element.addEventListener('change', (e) => { edited(e); this.refresh(); this.onInput(); });
     this.refresh();
+  }
+
+  /** New defaults {key: raw}: fields still at their old default take the new one. */
+  setDefaults(values) {
+    for (const [key, v] of Object.entries(values)) {
+      const f = this.byKey.get(key);
+      if (!f) continue;
+      const text = v === null || v === undefined ? '' : String(v);
+      const atDefault = this.get(key) === (f.def ?? '');
+      f.def = text;
+      if (atDefault) this.set(key, text);
+    }
+    this.refresh();
+  }
+
+  /** "m_h" from a field's symbol HTML (or its label when it has none). */
+  static plainSym(f) {
+    if (!f.sym) return f.label.replace(/<[^>]+>/g, '');
+    return f.sym.replace(/<sub>(.*?)<\/sub>/g, '_$1').replace(/<[^>]+>/g, '');
+  }
+
+  /**
+   * The visible fields that differ from their defaults, as short "symbol value unit" texts
+   * (run labels); `skip(key)` leaves fields out.
+   */
+  changes(skip = () => false) {
+    const raw = this.raw();
+    const out = [];
+    for (const f of this.fields) {
+      if (skip(f.key) || !this.visible(f.key, raw)) continue;
+      const g = this.groups.find((gr) => gr.fields.includes(f));
+      if (g.when && !g.when(raw)) continue;
+      const v = raw[f.key].trim();
+      if (v === (f.def ?? '').trim()) continue;
+      if (f.type === 'checkbox') out.push(`${f.label.toLowerCase()}${v === 'true' ? '' : ' off'}`);
+      else if (f.type === 'select') out.push(`${f.label.toLowerCase()} ${v}`);
+      else if (v === '') out.push(`${Form.plainSym(f)} default`);
+      else out.push(`${Form.plainSym(f)} ${v}${f.unit && f.unit !== '–' ? ` ${f.unit}` : ''}`);
+    }
+    return out;
   }
 
   id(key) {
@@ -159,14 +205,27 @@ export class Form {
     return out;
   }
 
-  clearErrors() {
-    for (const [key, err] of this.errors) {
-      err.textContent = '';
-      this.inputs.get(key).removeAttribute('aria-invalid');
-      this.rows.get(key).classList.remove('invalid');
-    }
+  clearFieldError(key) {
+    const err = this.errors.get(key);
+    if (!err) return;
+    err.textContent = '';
+    this.inputs.get(key).removeAttribute('aria-invalid');
+    this.rows.get(key).classList.remove('invalid');
+  }
+
+  clearFormMessages() {
     this.formError.hidden = true;
     this.formError.textContent = '';
+  }
+
+  /** True while a field or the form shows an error. */
+  hasErrors() {
+    return !this.formError.hidden || [...this.errors.values()].some((e) => e.textContent);
+  }
+
+  clearErrors() {
+    for (const key of this.errors.keys()) this.clearFieldError(key);
+    this.clearFormMessages();
   }
 
   /** Show a message at a field (or at the form when there is no such field). */
@@ -264,9 +323,9 @@ export function systemFields(d = {}, { hideRadius = false } = {}) {
     { key: 'system.arms', label: 'Arms', sym: 'n', unit: '–', def: '4', type: 'int' },
     { key: 'system.arm_length', label: 'Arm length', sym: 'H', unit: 'm', def: '', optional: true, placeholder: 'S/2' },
     {
-      key: 'system.arm_model', label: 'Arm model', unit: '–', def: 'paper', type: 'select',
-      options: [['paper', 'paper'], ['lagrange', 'lagrange']],
-      help: 'paper: Eqs. 18-28 as printed; lagrange: conserves momentum',
+      key: 'system.arm_model', label: 'Arm model', unit: '–', def: 'lagrange', type: 'select',
+      options: [['lagrange', 'lagrange'], ['paper', 'paper']],
+      help: 'lagrange: conserves momentum (default); paper: Eqs. 18-28 as printed, for the paper\'s figures',
     },
     {
       key: 'system.coiled_mass_on_hub', label: 'Coiled mass on hub', unit: '–', def: 'false', type: 'checkbox',

@@ -35,9 +35,21 @@ export function kvTable(rows, caption) {
   return t;
 }
 
-/** A data table: columns [{key, label (HTML), unit, fmt}], rows of records. */
-export function dataTable(columns, records, { caption, rowClass } = {}) {
-  const t = el('table', { class: 'data' });
+/** Plain text of a column's label and unit, for the narrow-screen cards (data-label). */
+function plainLabel(c) {
+  const d = document.createElement('div');
+  d.innerHTML = c.label || '';
+  for (const sub of d.querySelectorAll('sub')) sub.textContent = `_${sub.textContent}`;
+  const text = d.textContent.trim();
+  return c.unit ? `${text} [${c.unit}]` : text;
+}
+
+/**
+ * A data table: columns [{key, label (HTML), unit, fmt}], rows of records. `cards`: below
+ * 640 px each row becomes a card of "label: value" lines (no sideways scrolling).
+ */
+export function dataTable(columns, records, { caption, rowClass, cards = false } = {}) {
+  const t = el('table', { class: cards ? 'data cards' : 'data' });
   if (caption) t.append(el('caption', { text: caption }));
   const head = el('tr');
   for (const c of columns) {
@@ -51,7 +63,7 @@ export function dataTable(columns, records, { caption, rowClass } = {}) {
     const tr = el('tr', { class: rowClass ? rowClass(r) : '' });
     for (const c of columns) {
       const v = c.value ? c.value(r) : r[c.key];
-      const td = el('td', { class: typeof v === 'number' ? 'num' : '' });
+      const td = el('td', { class: typeof v === 'number' ? 'num' : '', 'data-label': cards ? plainLabel(c) : null });
       if (v instanceof Node) td.append(v); else td.textContent = c.fmt ? c.fmt(v, r) : fmt(v);
       tr.append(td);
     }
@@ -66,8 +78,39 @@ export function buttons(...list) {
   return el('div', { class: 'buttons' }, ...list);
 }
 
-export function button(text, onclick, { primary = false, type = 'button', id, title, cls = '' } = {}) {
-  return el('button', { type, class: `${primary ? 'primary' : ''} ${cls}`.trim(), id, title, onclick, text });
+export function button(text, onclick, { primary = false, type = 'button', id, title, cls = '', disabled = false } = {}) {
+  return el('button', { type, class: `${primary ? 'primary' : ''} ${cls}`.trim(), id, title, onclick, text, disabled, dataset: title ? { title } : null });
+}
+
+/** Enable or disable export buttons: disabled (with the reason as tooltip) until a result exists. */
+export function setEnabled(btns, on, why = 'Nothing to export yet: run it first.') {
+  for (const b of btns) {
+    b.disabled = !on;
+    if (on) b.removeAttribute('aria-disabled'); else b.setAttribute('aria-disabled', 'true');
+    b.title = on ? (b.dataset.title || '') : why;
+  }
+}
+
+/**
+ * Results of earlier inputs: after a rejected run, mark the results box out of date (a note
+ * at its top, the results dimmed) until the next run succeeds.
+ */
+export function staleMarker(results) {
+  const note = el('div', { class: 'stale-note', role: 'status', hidden: true });
+  results.prepend(note);
+  return {
+    node: note,
+    set(text) {
+      note.textContent = text;
+      note.hidden = false;
+      results.classList.add('stale');
+    },
+    clear() {
+      note.hidden = true;
+      note.textContent = '';
+      results.classList.remove('stale');
+    },
+  };
 }
 
 export function warningsList(warnings) {

@@ -30,7 +30,7 @@ export function baseLayout(extra = {}) {
   };
 }
 
-function axis(extra = {}) {
+export function axis(extra = {}) {
   return {
     showline: true, linecolor: '#444', mirror: true, ticks: 'outside', zeroline: false,
     gridcolor: '#e8e8e8', automargin: true, ...extra,
@@ -75,16 +75,68 @@ export function stacked(div, rows, runs, { height = 140, xTitle = 't [s]', vline
   return react(div, traces, layout);
 }
 
-/** One chart: traces [{name, x, y, color}], log axes. */
-export function loglog(div, traces, { xTitle, yTitle, height = 280, title } = {}) {
+const SUP = { '-': '⁻', 0: '⁰', 1: '¹', 2: '²', 3: '³', 4: '⁴', 5: '⁵', 6: '⁶', 7: '⁷', 8: '⁸', 9: '⁹' };
+const pow10 = (k) => (k === 0 ? '1' : k === 1 ? '10' : `10${String(k).replace(/./g, (c) => SUP[c])}`);
+const nice = (v) => Number(v.toPrecision(12));
+function full(v) {
+  const s = String(nice(v));
+  return /e/.test(s) ? v.toExponential(0).replace('e+', 'e') : s;
+}
+
+/**
+ * Ticks of a log axis over the data range [lo, hi], every labelled value written in full
+ * (no abbreviated "2 5" minor labels): over more than three decades the decades (as 10ⁿ when
+ * one lies outside 1e-3..1e4), over one to three decades 1, 2 and 5 of each decade, within a
+ * decade every 1..9; the other integer multiples are minor ticks without labels. Returns the
+ * axis attributes ({} leaves Plotly's own ticks, e.g. for a range too narrow).
+ */
+export function logTicks(lo, hi) {
+  if (!(lo > 0) || !(hi >= lo) || !Number.isFinite(hi)) return {};
+  const a = lo / 1.6;
+  const b = hi * 1.6; // Plotly's autorange pads the data range; ticks outside are not drawn
+  const span = Math.log10(hi / lo);
+  const keep = span > 3 ? [1] : span > 0.8 ? [1, 2, 5] : [1, 2, 3, 4, 5, 6, 7, 8, 9];
+  const k0 = Math.floor(Math.log10(a));
+  const k1 = Math.ceil(Math.log10(b));
+  const major = [];
+  const minor = [];
+  for (let k = k0; k <= k1; k += 1) {
+    for (let m = 1; m <= 9; m += 1) {
+      const v = nice(m * 10 ** k);
+      if (v < a || v > b) continue;
+      (keep.includes(m) ? major : minor).push(v);
+    }
+  }
+  if (major.filter((v) => v >= lo / 1.05 && v <= hi * 1.05).length < 2 && span < 0.8) return {};
+  const powers = span > 3 && major.some((v) => v < 1e-3 || v > 1e4);
+  return {
+    tickmode: 'array',
+    tickvals: major,
+    ticktext: major.map((v) => (powers ? pow10(Math.round(Math.log10(v))) : full(v))),
+    minor: span > 6 ? undefined : { tickmode: 'array', tickvals: minor, ticks: 'outside', ticklen: 3, showgrid: false },
+  };
+}
+
+/** [least, largest] positive finite value of some arrays. */
+export function positiveRange(...arrays) {
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const arr of arrays) for (const v of arr || []) if (v > 0 && Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  return [lo, hi];
+}
+
+/** One chart: traces [{name, x, y, color}], log axes, no legend (the panel draws one). */
+export function loglog(div, traces, { xTitle, yTitle, height = 280, title, showlegend = false } = {}) {
+  const [x0, x1] = positiveRange(...traces.map((t) => t.x));
+  const [y0, y1] = positiveRange(...traces.map((t) => t.y));
   const layout = baseLayout({
     height,
     hovermode: 'closest',
+    showlegend,
     title: title ? { text: title, font: { size: 13 }, x: 0.01, xanchor: 'left', y: 0.98 } : undefined,
-    margin: { l: 70, r: 12, t: title ? 56 : 30, b: 44 },
-    legend: { orientation: 'h', x: 0, y: 1.0, yanchor: 'bottom', font: { size: 11 } },
-    xaxis: axis({ type: 'log', title: { text: xTitle } }),
-    yaxis: axis({ type: 'log', title: { text: yTitle }, exponentformat: 'power', dtick: 1 }),
+    margin: { l: 70, r: 12, t: title ? 40 : 12, b: 44 },
+    xaxis: axis({ type: 'log', title: { text: xTitle }, ...logTicks(x0, x1) }),
+    yaxis: axis({ type: 'log', title: { text: yTitle }, ...logTicks(y0, y1) }),
   });
   const data = traces.map((t) => ({
     type: 'scatter', mode: 'lines+markers', marker: { size: 6 }, line: { width: 1.5, color: t.color },

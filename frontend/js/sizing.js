@@ -1,8 +1,8 @@
 // Sizing panel: the Fig. 14 torque/power search over (omega_max, r_h), and mission sizing.
 import { ApiError, get, post } from './api.js';
-import { Form, systemFields } from './form.js';
-import { button, buttons, dataTable, scaffold, statusLine, warningsList } from './layout.js';
-import { COLORS, CONFIG, baseLayout, loglog, react } from './plots.js';
+import { Form, matchPreset, systemFields } from './form.js';
+import { button, buttons, dataTable, scaffold, setEnabled, staleMarker, statusLine, warningsList } from './layout.js';
+import { COLORS, CONFIG, axis, baseLayout, loglog, react } from './plots.js';
 import { download, el, figure, fmt, recordsCSV, setChildren } from './util.js';
 
 /** metres to millimetres; null (no disc could be sized) stays null. */
@@ -39,6 +39,11 @@ const CELL_COLUMNS = [
   { key: 'energy_hub', label: 'E<sub>h</sub>', unit: 'J' },
   { key: 'omega_hub_min', label: 'ω<sub>h,min</sub>', unit: 'rad/s' },
 ];
+
+// the paper's Fig. 14 uses its printed arm equations; the form's default is lagrange
+export const PRESETS = {
+  fig14: { name: 'Fig. 14 — the paper\'s arm model', values: { 'system.arm_model': 'paper' } },
+};
 
 export function create(section, { saveURL, params }) {
   const { inputs, results } = scaffold(section, {
@@ -97,7 +102,17 @@ export function create(section, { saveURL, params }) {
   const missionBtn = button('Size the mission', () => mission(), { primary: true, id: 's-mission' });
   form.element.addEventListener('submit', (e) => { e.preventDefault(); search(); });
   form.element.append(buttons(searchBtn, missionBtn));
-  inputs.append(form.element);
+  const preset = el('select', { id: 's-preset' },
+    el('option', { value: '', text: 'Custom inputs' }),
+    ...Object.entries(PRESETS).map(([k, p]) => el('option', { value: k, text: p.name })));
+  preset.addEventListener('change', () => {
+    const p = PRESETS[preset.value];
+    if (p) { form.reset(p.values); saveURL(); }
+  });
+  const syncPreset = () => { preset.value = matchPreset(form, PRESETS); };
+  form.element.addEventListener('input', syncPreset);
+  form.element.addEventListener('change', syncPreset);
+  inputs.append(el('div', { class: 'preset' }, el('label', { for: 's-preset', text: 'Paper case' }), preset), form.element);
 
   const status = statusLine();
   const charts = CHARTS.map((c) => el('div', { id: `s-plot-${c.key}`, class: 'plot', role: 'img', 'aria-label': `${c.key} against omega_max` }));
@@ -106,22 +121,29 @@ export function create(section, { saveURL, params }) {
   const missionPlot = el('div', { id: 's-plot-mission', class: 'plot', role: 'img', 'aria-label': 'Candidates over omega_max and r_h by binding limit' });
   let lastSizing = null;
   let lastMission = null;
-  const exp = (name, get, csv) => buttons(
-    button('Export JSON', () => get() && download(`spinweb-${name}.json`, JSON.stringify(get(), null, 1)), { id: `s-export-${name}-json` }),
-    button('Export CSV', () => get() && download(`spinweb-${name}.csv`, recordsCSV(csv(get())), 'text/csv'), { id: `s-export-${name}-csv` }),
-  );
+  const exp = (name, get, csv) => [
+    button('Export JSON', () => get() && download(`spinweb-${name}.json`, JSON.stringify(get(), null, 1)), { id: `s-export-${name}-json`, title: 'Request and result' }),
+    button('Export CSV', () => get() && download(`spinweb-${name}.csv`, recordsCSV(csv(get())), 'text/csv'), { id: `s-export-${name}-csv`, title: name === 'sizing' ? 'One row per cell' : 'One row per candidate' }),
+  ];
+  const sizingBtns = exp('sizing', () => lastSizing, (d) => d.cells);
+  const missionBtns = exp('mission', () => lastMission, (d) => d.candidates.map((c) => ({ ...c, violations: undefined, violation_text: violationText(c) })));
+  setEnabled(sizingBtns, false, 'Nothing to export yet: press "Search torque & power" first.');
+  setEnabled(missionBtns, false, 'Nothing to export yet: press "Size the mission" first.');
+  const legend = el('ul', { class: 'runs legend', id: 's-legend', 'aria-label': 'Hub radius of each line' });
+  const stale = staleMarker(results);
   results.append(
     status.node,
     el('h3', { text: 'Torque and power for arm deployment (Fig. 14)' }),
+    legend,
     el('div', { class: 'plot-grid' }, ...charts.map((d, i) => figure(CHARTS[i].title, d))),
     cellsBox,
-    exp('sizing', () => lastSizing, (d) => d.cells),
+    buttons(...sizingBtns),
     el('h3', { text: 'Mission sizing' }),
     missionBox,
-    exp('mission', () => lastMission, (d) => d.candidates.map((c) => ({ ...c, violations: undefined, violation_text: violationText(c) }))),
+    buttons(...missionBtns),
   );
   missionBox.append(el('p', { class: 'note', text: 'Set the requirements and press "Size the mission".' }));
-  status.node.textContent = 'Press "Search torque & power" for the Fig. 14 charts (a grid of 35 cells takes a second or two).';
+  status.node.textContent = 'Press "Search torque & power" for the Fig. 14 charts (the default grid of 35 cells takes a few seconds).';
 
   function common(body) {
     const ws = (body.hub_radius || []).filter((v) => typeof v === 'number' && v > 0);
@@ -135,6 +157,7 @@ export function create(section, { saveURL, params }) {
       form.showServerErrors(err.fieldErrors);
       status.error('The server rejected some inputs: see the messages at the fields.');
     } else status.error(err.message);
+    if (lastSizing || lastMission) stale.set('Out of date: the results below are of earlier inputs; the latest inputs were rejected.');
   }
 
   async function search() {
@@ -154,6 +177,8 @@ export function create(section, { saveURL, params }) {
         res = await asJob(req);
       }
       lastSizing = { request: req, ...res };
+      stale.clear();
+      setEnabled(sizingBtns, true);
       status.ok(`${res.cells.length} cells in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
       renderSizing(res);
     } catch (err) {
@@ -186,6 +211,8 @@ export function create(section, { saveURL, params }) {
       const req = { ...common(body), requirements: body.requirements, flywheel: body.mfw };
       const res = await post('/sizing/mission', req);
       lastMission = { request: req, ...res };
+      stale.clear();
+      setEnabled(missionBtns, true);
       status.ok(`${res.candidates.length} candidates, ${res.feasible_count} feasible, in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
       renderMission(res);
     } catch (err) {
@@ -204,6 +231,14 @@ export function create(section, { saveURL, params }) {
 
   function renderSizing(res) {
     const groups = byRadius(res.cells);
+    // one legend for the four charts, above them (not over their frames)
+    legend.replaceChildren(...groups.map((g) => {
+      const li = el('li', {}, el('span', { class: 'swatch', style: `background:${g.color}` }));
+      const name = el('span');
+      name.innerHTML = `r<sub>h</sub> = ${fmt(g.r)} m`;
+      li.append(name);
+      return li;
+    }));
     CHARTS.forEach((c, i) => {
       loglog(charts[i], groups.map((g) => {
         const ok = g.cells.filter((cell) => cell[c.key] != null && cell[c.key] > 0);
@@ -274,8 +309,8 @@ export function create(section, { saveURL, params }) {
       height: 340, hovermode: 'closest',
       margin: { l: 64, r: 12, t: 10, b: 96 },
       legend: { orientation: 'h', x: 0, y: -0.3, yanchor: 'top', font: { size: 11 } },
-      xaxis: { type: 'log', title: { text: 'ω<sub>max</sub> [rad/s]' }, showline: true, mirror: true, linecolor: '#444', gridcolor: '#e8e8e8', tickvals: ws, ticktext: ws.map((v) => fmt(v)) },
-      yaxis: { type: 'log', title: { text: 'r<sub>h</sub> [m]' }, showline: true, mirror: true, linecolor: '#444', gridcolor: '#e8e8e8', tickvals: rs, ticktext: rs.map((v) => fmt(v)) },
+      xaxis: axis({ type: 'log', title: { text: 'ω<sub>max</sub> [rad/s]' }, tickmode: 'array', tickvals: ws, ticktext: ws.map((v) => fmt(v)) }),
+      yaxis: axis({ type: 'log', title: { text: 'r<sub>h</sub> [m]' }, tickmode: 'array', tickvals: rs, ticktext: rs.map((v) => fmt(v)) }),
     }), CONFIG);
   }
 
@@ -286,6 +321,7 @@ export function create(section, { saveURL, params }) {
   }
 
   form.loadURL(params);
+  syncPreset();
   return {
     form,
     urlEntries: () => form.urlEntries(),

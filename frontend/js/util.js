@@ -152,3 +152,28 @@ export function debounce(fn, ms) {
   let t = null;
   return (...args) => { clearTimeout(t); t = setTimeout(() => fn(...args), ms); };
 }
+
+/**
+ * Time left of a job from its progress reports. The clock starts at the first report that
+ * shows progress (p > 0): the time before it holds one-off costs (compiling or loading the
+ * numba kernels, building the model) that the rest of the run does not repeat, so it is not
+ * counted as work. `observe(p, t)` with t in seconds; `left(p, t)` is NaN until the progress
+ * has moved by `minStep` since that first report.
+ */
+export class TimeLeft {
+  constructor(minStep = 0.005) {
+    this.minStep = minStep;
+    this.ref = null;
+  }
+
+  observe(p, t) {
+    if (this.ref === null && p > 0) this.ref = { t, p };
+  }
+
+  left(p, t) {
+    if (this.ref === null) return NaN;
+    const dp = p - this.ref.p;
+    if (!(dp >= this.minStep) || p >= 1) return NaN;
+    return ((t - this.ref.t) * (1 - p)) / dp;
+  }
+}

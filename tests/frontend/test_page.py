@@ -12,46 +12,17 @@ import urllib.request
 
 import pytest
 
+from .checks import (
+    HTTP_4XX,
+    check_fe_result,
+    check_flywheel_axes,
+    check_sizing_axes,
+    http,
+    points,
+    wait_points,
+    wait_text,
+)
 from .conftest import NARROW, shoot
-
-# values plotted in all traces of a Plotly div (y, x of horizontal bars, z; 0 when not plotted)
-POINTS = """sel => {
-  const d = document.querySelector(sel);
-  if (!d || !d.data) return 0;
-  let n = 0;
-  const num = a => (Array.isArray(a) ? a.filter(v => v !== null && Number.isFinite(v)).length : 0);
-  for (const t of d.data) {
-    n += (t.type === 'bar' && t.orientation === 'h' ? num(t.x) : num(t.y)) + num(t.z);
-  }
-  return n;
-}"""
-# Chrome logs a failed request (HTTP 4xx) as a console error: expected where we provoke one
-HTTP_4XX = ("the server responded with a status of 4",)
-
-
-def points(pg, sel: str) -> int:  # type: ignore[no-untyped-def]
-    return int(pg.evaluate(POINTS, sel))
-
-
-def wait_points(pg, sel: str, least: int = 2, timeout: float = 60_000) -> int:  # type: ignore[no-untyped-def]
-    pg.wait_for_function(f"() => ({POINTS})({json.dumps(sel)}) >= {least}", timeout=timeout)
-    return points(pg, sel)
-
-
-def wait_text(pg, sel: str, text: str) -> None:  # type: ignore[no-untyped-def]
-    js = f"document.querySelector({json.dumps(sel)}).textContent.includes({json.dumps(text)})"
-    pg.wait_for_function(js)
-
-
-def http(method: str, url: str, body: dict | None = None) -> tuple[int, str]:
-    data = None if body is None else json.dumps(body).encode()
-    headers = {"Content-Type": "application/json"}
-    req = urllib.request.Request(url, data=data, method=method, headers=headers)
-    try:
-        with urllib.request.urlopen(req, timeout=30) as r:
-            return r.status, r.read().decode()
-    except urllib.error.HTTPError as e:
-        return e.code, e.read().decode()
 
 
 def test_page_loads_without_console_errors(page):
@@ -101,7 +72,7 @@ def test_analytical_default_run_and_overlay(page):
     page.goto(page.base + "/?tab=analytical")
     n = wait_points(page, "#a-plot", 7 * 1001)
     assert n == 7 * 1001  # L_a, alpha, omega_h, omega_c, M_h, N, P_h of one run
-    assert page.input_value("#a-preset") == "fig10"
+    assert page.input_value("#a-preset") == ""  # the default (lagrange arms) is no paper figure
     page.select_option("#a-preset", "fig7")  # uncontrolled: overlay a second run
     assert page.input_value("#a-control-law") == "none"
     page.click("#a-run")
@@ -128,6 +99,7 @@ def test_budgets_default_run(page):
     assert "Flywheel feasible" in verdict.inner_text()
     text = page.inner_text("#panel-budgets .panel-results")
     assert "[kg m²]" in text and "[rad/s]" in text and "[J]" in text
+    check_flywheel_axes(page)
     page.console.check()
     shoot(page, "budgets")
 
@@ -141,6 +113,7 @@ def test_sizing_default_runs(page):
         assert page.evaluate(f"{plot}.layout.xaxis.type") == "log"
         assert page.evaluate(f"{plot}.layout.yaxis.type") == "log"
         assert page.evaluate(f"{plot}.data.length") == 5  # one trace per r_h
+    check_sizing_axes(page)
     page.click("#s-mission")
     page.wait_for_selector("#s-recommended", timeout=120_000)
     assert "Recommended design" in page.inner_text("#s-recommended")
@@ -198,6 +171,7 @@ def test_fe_job_runs_to_done(page):
     assert job
     _, body = http("GET", f"{page.base}/api/v1/jobs/{job.group(1)}")
     assert json.loads(body)["params"]["contact_friction"] == 0.3  # the optional field was sent
+    check_fe_result(page, job.group(1))
     page.console.check()
     shoot(page, "fe")
 
@@ -210,9 +184,20 @@ def test_fe_cancel(page):
     page.click("#f-submit")
     state = "document.querySelector('#f-progress').dataset.status"
     page.wait_for_function(f"{state} === 'running'", timeout=60_000)
+    bar = "Number(document.querySelector('#f-progress').getAttribute('aria-valuenow'))"
+    page.wait_for_function(f"{bar} > 0", timeout=60_000)
     page.click("#f-cancel")
     page.wait_for_function(f"{state} === 'cancelled'", timeout=60_000)
     assert "cancelled" in page.inner_text("#f-progress-text")
+    # the series computed until the cancel are shown, marked partial
+    page.wait_for_function(
+        "document.getElementById('f-result-title').textContent.startsWith('Partial result')",
+        timeout=60_000,
+    )
+    assert points(page, "#f-plot") > 7  # FE samples up to the cancel (and the analytical run)
+    assert "Cancelled" in page.inner_text("#f-explain")
+    row = page.locator("#f-jobs tr.current")
+    assert "Show partial" in row.inner_text() and "cancelled" in row.inner_text()
 
 
 def test_invalid_field_shows_message(page):
