@@ -79,11 +79,17 @@ const DEPLOYMENT_HELP = {
 };
 const DEPLOYMENT_TEXT = { one_step: 'one step', two_step: 'two steps', arms: 'arms only' };
 
-/** What a job runs, in a line: "one step · w 2.5 m · 300 s · droop 126 N m, ω_max 0.3142". */
-export function caseText(kind, p) {
+// the damping and contact settings, named in a case when they differ from the defaults
+const SETTING_TEXT = [['damping', 'ζ'], ['mass_damping', 'c', '1/s'], ['contact_friction', 'μ']];
+
+/**
+ * What a job runs, in a line: "one step · w 2.5 m · 300 s · droop 126 N m, ω_max 0.3142",
+ * then the damping and contact settings that differ from `defaults` (when known).
+ */
+export function caseText(kind, p, defaults = null) {
   if (!p) return '…';
   if (kind === 'sizing') return `sizing · ${(p.omega_max || []).length} × ${(p.hub_radius || []).length} cells`;
-  if (kind === 'fe_ensemble') return `ensemble of ${p.members ?? 8} · ${caseText('fe', p.fe)}`;
+  if (kind === 'fe_ensemble') return `ensemble of ${p.members ?? 8} · ${caseText('fe', p.fe, defaults)}`;
   const parts = [DEPLOYMENT_TEXT[p.deployment || 'one_step'] || p.deployment];
   if (p.deployment === 'two_step' && p.release_time != null) parts[0] += `, release ${fmt(p.release_time)} s`;
   parts.push(p.deployment === 'arms' ? `${p.arm_elements ?? 'default'} elements/arm` : `w ${p.mesh_width ?? 'default'} m`);
@@ -93,6 +99,11 @@ export function caseText(kind, p) {
   else if (c.law === 'spin_up') parts.push(`spin-up to ${fmt(c.omega_max)} in ${fmt(c.ramp_time)} s`);
   else if (c.law === 'scheduled') parts.push(`${fmt(c.torque)} N m to ${fmt(c.until_fraction)} H`);
   else if (c.law) parts.push(c.law === 'none' ? 'no control' : c.law);
+  if (defaults) {
+    const set = SETTING_TEXT.filter(([k]) => k in p && p[k] !== defaults[k])
+      .map(([k, sym, unit]) => (p[k] === null ? `${sym} sticking` : `${sym} ${fmt(p[k])}${unit ? ` ${unit}` : ''}`));
+    if (set.length) parts.push(set.join(', '));
+  }
   return parts.join(' · ');
 }
 
@@ -294,6 +305,8 @@ export function create(section, { saveURL, params }) {
   let frame = 0;
   let playing = null;
   let defaultsFor = null; // the deployment whose defaults the form holds
+  const defaultsOf = new Map(); // deployment -> GET /fe/defaults
+  const caseOf = (kind, p) => caseText(kind, p, p ? defaultsOf.get((kind === 'fe_ensemble' ? p.fe : p)?.deployment || 'one_step') : null);
   let pendingURL = params; // applied once the defaults are there
   let lastJobs = [];
 
@@ -309,6 +322,7 @@ export function create(section, { saveURL, params }) {
       estimateBox.textContent = `The FE defaults could not be loaded (${err.message}); the form cannot submit.`;
       return;
     }
+    defaultsOf.set(dep, d);
     if ((form.get('deployment') || 'one_step') !== dep) return; // changed meanwhile
     const values = {};
     for (const k of DEFAULT_KEYS) values[k] = rawOf(at(d, k));
@@ -425,7 +439,7 @@ export function create(section, { saveURL, params }) {
     }
     if (id !== currentId) return;
     if (job.params) serverParams.set(id, job.params);
-    jobTitle.textContent = `Job ${id}: ${caseText(job.kind, job.params)}`;
+    jobTitle.textContent = `Job ${id}: ${caseOf(job.kind, job.params)}`;
     const p = Number(job.progress) || 0;
     const est = Number(job.estimate?.wall_time_estimate);
     const msg = job.message && !/^queued/i.test(job.message) ? ` · ${job.message}` : '';
@@ -514,7 +528,7 @@ export function create(section, { saveURL, params }) {
     }
     jobsTable.replaceChildren(dataTable([
       { key: 'id', label: 'job', value: (j) => el('code', { text: String(j.id).slice(0, 8), title: j.id }) },
-      { key: 'case', label: 'case', value: (j) => caseText(j.kind, serverParams.get(j.id)) },
+      { key: 'case', label: 'case', value: (j) => caseOf(j.kind, serverParams.get(j.id)) },
       { key: 'created_at', label: 'created', value: (j) => created(j.created_at) },
       { key: 'status', label: 'status', value: (j) => el('span', { class: `badge ${j.status}`, text: j.status === 'running' ? `running ${(100 * (Number(j.progress) || 0)).toFixed(0)} %` : j.status }) },
       {
@@ -558,7 +572,7 @@ export function create(section, { saveURL, params }) {
     const p = result.inputs || serverParams.get(id) || {};
     const s = result.summary || {};
     resultBox.hidden = false;
-    setChildren(resultTitle, `${partial ? 'Partial result' : 'Result'} of job ${id}: ${caseText('fe', p)}`);
+    setChildren(resultTitle, `${partial ? 'Partial result' : 'Result'} of job ${id}: ${caseOf('fe', p)}`);
     setChildren(explainBoxEl, ...explain(result, p), armNote(s, p, an));
     const runs = [{ name: 'FE', color: FE_COLOR, data: result, width: 2 }];
     if (an) runs.push({ name: 'analytical', color: AN_COLOR, dash: 'dash', data: an });
@@ -639,16 +653,18 @@ export function create(section, { saveURL, params }) {
       const step = niceStep(r / 2);
       return [-step, 0, step];
     };
+    const zAspect = Math.max(0.12, Math.min(0.35, zr / R));
     const layout = baseLayout({
       height: 420, margin: { l: 0, r: 0, t: 0, b: 0 }, showlegend: false, uirevision: 'keep',
       scene: {
         domain: { x: [0, 1], y: [0, 1] },
         xaxis: ax([-R, R], 'x [m]', { tickvals: inner(R) }),
         yaxis: ax([-R, R], 'y [m]', { tickvals: inner(R) }),
-        zaxis: ax([-zr, zr], 'z [m]', { tickvals: inner(zr) }),
-        aspectmode: 'manual', aspectratio: { x: 1, y: 1, z: Math.max(0.12, Math.min(0.6, zr / R)) },
-        // from above and in front: the flat web fills the frame
-        camera: { eye: { x: 0.2, y: -1.3, z: 1.0 }, center: { x: 0, y: 0, z: -0.08 } },
+        // a flat box has no room for three z labels: 0 only
+        zaxis: ax([-zr, zr], 'z [m]', { tickvals: zAspect < 0.3 ? [0] : inner(zr) }),
+        aspectmode: 'manual', aspectratio: { x: 1, y: 1, z: zAspect },
+        // from above and in front: the flat web fills the frame, the axes' titles in view
+        camera: { eye: { x: 0.16, y: -1.04, z: 0.8 }, center: { x: 0, y: 0, z: -0.22 } },
       },
     });
     anim.replaceChildren();
