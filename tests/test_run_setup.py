@@ -99,7 +99,9 @@ def test_make_leaves_the_numba_cache_to_spinweb():
         [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
     ).stdout.strip()
     base = Path(env.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    assert Path(got) == base / "spinweb" / "numba"
+    # the kernels' own subfolder of it (keyed by their source, spinweb.core._numba)
+    assert Path(got).parent == base / "spinweb" / "numba"
+    assert Path(got).name.startswith("kernels-")
 
 
 @pytest.mark.slow

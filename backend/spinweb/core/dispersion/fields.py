@@ -154,6 +154,10 @@ _ANALYTICAL = {
     "simulation.rtol": FieldSpec(FieldLimits(1e-13, True, 1e-3, True), "1"),
     "flywheel.inertia": FieldSpec(POSITIVE, "kg m^2"),
     "flywheel.omega_0": FieldSpec(ANY, "rad/s", nullable=True),
+    "flywheel.omega_allowable": FieldSpec(POSITIVE, "rad/s", nullable=True),
+    "flywheel.radius": FieldSpec(POSITIVE, "m", nullable=True),
+    "flywheel.safety_factor": FieldSpec(FieldLimits(1.0, True, INF, True), "1"),
+    "flywheel.power_limit": FieldSpec(POSITIVE, "W", nullable=True),
 }
 
 _FE = {
