@@ -51,6 +51,10 @@ def simulate(
     with reported(("control",)):
         control = req.control.to_core()
     fly = req.flywheel
+    allowable = None
+    if fly is not None:
+        with reported(("flywheel",)):
+            allowable = fly.allowable_rate()  # given, or Eq. 9 of the disc's material
     with reported():  # the core names these fields with their section: simulation.t_end
         return core_simulate(
             system,
@@ -62,5 +66,7 @@ def simulate(
             rtol=sim.rtol,
             flywheel_inertia=None if fly is None else fly.inertia,
             flywheel_omega_0=None if fly is None else fly.omega_0,
+            flywheel_omega_allowable=allowable,
+            power_limit=None if fly is None else fly.power_limit,
             **({} if max_steps is None else {"max_steps": max_steps}),
         )
