@@ -74,7 +74,7 @@ class SimulationFlywheel(RequestModel):
     )
     omega_allowable: Number | None = Field(
         None,
-        gt=0,
+        **LIMITS["flywheel.omega_allowable"].bounds(),
         description=(
             "The disc's allowable rate omega_f,max [rad/s], > 0 (its burst rate over the "
             "safety factor): a warning when |omega_f| exceeds it. Or give material and radius "
@@ -93,7 +93,7 @@ class SimulationFlywheel(RequestModel):
     )
     power_limit: Number | None = Field(
         None,
-        gt=0,
+        **LIMITS["flywheel.power_limit"].bounds(),
         description=(
             "The motor's power limit [W], > 0: a warning when the motor power "
             "|M (omega_h - omega_f)| exceeds it; null: not checked."

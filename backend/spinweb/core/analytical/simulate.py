@@ -79,6 +79,8 @@ LIMITS: dict[str, Limit] = {
     "simulation.omega_0": Limit(ge=0.0, le=MAX_RATE, unit="rad/s"),
     "simulation.initial_length": Limit(gt=0.0),
     "flywheel.inertia": Limit(gt=0.0),
+    "flywheel.omega_allowable": Limit(gt=0.0, unit="rad/s"),
+    "flywheel.power_limit": Limit(gt=0.0, unit="W"),
     "control.omega_max": Limit(le=MAX_RATE, unit="rad/s"),
 }
 
@@ -175,9 +177,11 @@ def simulate(
     if flywheel_omega_allowable is not None:
         if flywheel_inertia is None:
             raise InvalidInput("flywheel.omega_allowable", "needs flywheel.inertia")
-        flywheel_omega_allowable = positive("flywheel.omega_allowable", flywheel_omega_allowable)
+        flywheel_omega_allowable = LIMITS["flywheel.omega_allowable"].check(
+            "flywheel.omega_allowable", flywheel_omega_allowable
+        )
     if power_limit is not None:
-        power_limit = positive("flywheel.power_limit", power_limit)
+        power_limit = LIMITS["flywheel.power_limit"].check("flywheel.power_limit", power_limit)
     P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
     C = control.pack()
     y0, mode0, s0 = initial_state(system, omega_0, L0)
