@@ -94,7 +94,7 @@ def test_analytical_run_fig10(served: Served, tmp_path: Path) -> None:
     assert r.status_code == 200, r.text
     d = r.json()
     s = d["summary"]
-    assert d["status"] == 0 and len(d["t"]) == 1001
+    assert d["status"] == "succeeded" and len(d["t"]) == 1001
     assert s["t_deployed"] is not None and 0 < s["t_deployed"] < 300
     assert s["omega_hub_min"] > 0 and 0 < s["torque_peak"] <= 126.0
     assert d["omega_hub"][0] == pytest.approx(math.pi / 10)

@@ -6,7 +6,7 @@ read-only package still caches its kernels.
 
 **The cache is keyed by the kernels' source.** Numba checks a cached kernel only against its
 own source file's time stamp, not against the files of the kernels it calls: after an update
-of ``control_kernels.py`` alone, the cached ``analytical_kernels`` would still run the old
+of ``control_kernels.py`` alone, the cached ``analytical.driver`` would still run the old
 torque law, silently. spinweb therefore puts the cache in a subfolder named after a hash of
 every source file of ``spinweb.core`` that defines compiled kernels (``kernels-<hash>``, below
 ``NUMBA_CACHE_DIR`` whether the user set it or not): any change of a kernel file gives a fresh
@@ -59,7 +59,7 @@ except OSError:  # pragma: no cover - read-only home: numba falls back to __pyca
 import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set: numba reads it on import)
 
 if "NUMBA_CACHE_DIR" in os.environ:  # numba imported earlier read the old value
-    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # type: ignore[attr-defined]
 
 njit = numba.njit
 

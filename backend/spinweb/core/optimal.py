@@ -56,8 +56,6 @@ from typing import Any
 import numpy as np
 from scipy.optimize import Bounds, minimize
 
-from . import analytical_kernels as K
-from ._json import json_scalar
 from .analytical import (
     DEFAULT_INITIAL_FRACTION,
     DEPLOYED_FRACTION,
@@ -72,8 +70,10 @@ from .analytical import (
     simulate,
     tolerance_scales,
 )
+from .analytical import kernels as K
 from .control import C_OFF_TIME, C_OMEGA_MAX, C_TABLE, C_TORQUE_MAX, TABLE_VARIABLES, Control
 from .errors import InvalidInput, finite, non_negative, positive
+from .result import jsonable as json_scalar
 from .sizing import PAPER_FLYWHEEL, T_MAX_FACTOR, judge_control
 from .system import System
 

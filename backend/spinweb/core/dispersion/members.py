@@ -17,7 +17,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .. import analytical_kernels as K
 from ..analytical import (
     MAX_STEPS,
     MAX_T_END,
@@ -28,6 +27,7 @@ from ..analytical import (
     run_kernel,
     tolerance_scales,
 )
+from ..analytical import kernels as K
 from ..control import Control
 from ..errors import InvalidInput, finite, positive
 from ..system import System

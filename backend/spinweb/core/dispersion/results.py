@@ -7,7 +7,7 @@ import io
 from dataclasses import dataclass, field
 from typing import Any
 
-from .._json import json_scalar
+from ..result import jsonable as json_scalar
 from .members import Member
 
 
