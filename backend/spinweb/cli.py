@@ -7,7 +7,7 @@
     spinweb flywheel REQ.json [-o OUT.json]
     spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
-    spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--estimate]
+    spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--vtk DIR] [--estimate]
     spinweb serve [--host 127.0.0.1] [--port 8000] [--workers N]
     spinweb worker [--threads 1]
     spinweb --version
@@ -144,6 +144,8 @@ def _summary_line(command: str, summary: dict[str, Any], args: argparse.Namespac
     if "deployed" in summary:  # the FE verdict
         parts.append("deployed" if summary["deployed"] else "not deployed")
     files = [f for f in (args.output, getattr(args, "csv", None)) if f and f != "-"]
+    if getattr(args, "vtk_written", None):
+        files.append(str(args.vtk_written))
     where = f"; wrote {', '.join(files)}" if files else ""
     return f"{command}: {', '.join(parts)}{where}"
 
@@ -215,6 +217,10 @@ def _cmd_fe(args: argparse.Namespace) -> int:
         data = data["params"]  # a whole job body
     with _reported():
         req = parse(FERequest, data)
+        if args.vtk and (args.ensemble is not None or args.estimate):
+            raise _InputError(
+                ["--vtk: only a single FE run has snapshots (not with --ensemble or --estimate)"]
+            )
         if args.estimate:
             _write(args.output, service.dumps_str(service.estimate_fe(req), indent=True))
             return EXIT_OK
@@ -225,10 +231,16 @@ def _cmd_fe(args: argparse.Namespace) -> int:
             )
             return _fe_ensemble(args, ens)
         service.fe_params(req)  # the rules across fields, before the progress bar
+        if args.vtk and req.snapshots == 0:
+            raise _InputError(["snapshots: must be at least 1 for --vtk (the files are snapshots)"])
     result = _run_with_bar("fe", lambda progress, cancel: service.fe(req, progress, cancel))
     _write_result(args, result)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
+    if args.vtk:
+        name = "fe" if args.request == "-" else Path(args.request).stem
+        with _reported():
+            args.vtk_written = service.write_fe_vtk(result, args.vtk, name)
     print(_summary_line("fe", result.summary, args), file=sys.stderr)
     return _failed("the FE run", result)
 
@@ -404,6 +416,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--estimate", action="store_true", help="print the size and cost of the run, do not run"
+    )
+    p.add_argument(
+        "--vtk",
+        metavar="DIR",
+        default=None,
+        help="also write the snapshots for ParaView: DIR/NAME.pvd and one NAME_NNNN.vtu each "
+        "(NAME: the request file's name)",
     )
     p.add_argument(
         "--ensemble",

@@ -77,3 +77,15 @@ export async function getText(path) {
   if (!res.ok) throw new ApiError(res.status, null, `HTTP ${res.status}`);
   return res.text();
 }
+
+/** A GET's body as a Blob (e.g. ?format=vtk, a zip); rejects with ApiError and the detail. */
+export async function getBlob(path) {
+  const res = await fetch(API + path, { headers: headers(false) });
+  if (!res.ok) {
+    let detail = null;
+    try { detail = (await res.json()).detail; } catch { /* not JSON */ }
+    const why = Array.isArray(detail) ? detail.map((d) => d.msg).join('; ') : detail;
+    throw new ApiError(res.status, detail, `HTTP ${res.status}${why ? `: ${why}` : ''}`);
+  }
+  return res.blob();
+}

@@ -1,7 +1,7 @@
 // FE panel: submit an explicit-dynamics job, follow its progress, compare with the analytical
 // model for the same input, explain its verdicts, show its numerical error, and animate the
 // web in 3D (cables coloured taut or slack) from the result's snapshots.
-import { get, getText, post } from './api.js';
+import { get, getBlob, getText, post } from './api.js';
 import { ROWS, SUMMARY_COLUMNS } from './analytical.js';
 import { Form, PI10, controlFields, matchPreset, simulationFields, systemFields } from './form.js';
 import { button, buttons, dataTable, scaffold, setEnabled, statusLine, warningsList } from './layout.js';
@@ -279,6 +279,7 @@ export function create(section, { saveURL, params }) {
   const exportBtns = [
     button('Export JSON', () => exportResult('json'), { id: 'f-export-json', title: 'The job\'s params and result' }),
     button('Export CSV', () => exportResult('csv'), { id: 'f-export-csv', title: 'The FE time series' }),
+    button('Export VTK', () => exportResult('vtk'), { id: 'f-export-vtk', title: 'The snapshots for ParaView: a zip of a .pvd and one .vtu per snapshot (node and cable fields)' }),
   ];
   setEnabled(exportBtns, false, 'Nothing to export yet: load a finished job first.');
   const resultBox = el('div', { class: 'fe-result', hidden: true },
@@ -592,6 +593,7 @@ export function create(section, { saveURL, params }) {
       { cards: true }),
     el('h4', { text: 'FE warnings' }), warningsList(result.warnings));
     setEnabled(exportBtns, true);
+    if (!result.snapshots?.times?.length) setEnabled(exportBtns.slice(2), false, 'No snapshots in this result (snapshots = 0): nothing for ParaView.');
     status.ok(`Job ${id}: ${result.message || 'done'}${an ? '' : ' (no analytical comparison)'}`);
     setupAnimation();
   }
@@ -743,10 +745,16 @@ export function create(section, { saveURL, params }) {
     if (!result || !currentId) { status.error('Nothing to export yet: load a finished job first.'); return; }
     if (kind === 'json') {
       download(`spinweb-fe-${currentId}.json`, JSON.stringify({ job: currentId, params: serverParams.get(currentId) || jobsStore()[currentId]?.params, result }));
-    } else {
+    } else if (kind === 'csv') {
       let text;
       try { text = await getText(`/jobs/${encodeURIComponent(currentId)}/result?format=csv`); } catch { text = seriesCSV(result); }
       download(`spinweb-fe-${currentId}.csv`, text, 'text/csv');
+    } else {
+      try {
+        download(`spinweb-fe-${currentId}-vtk.zip`, await getBlob(`/jobs/${encodeURIComponent(currentId)}/result?format=vtk`));
+      } catch (err) {
+        status.error(`No VTK export: ${err.message}`);
+      }
     }
   }
 

@@ -106,7 +106,7 @@ export function figure(caption, plotDiv) {
 
 /** Offer text as a file download. */
 export function download(name, text, type = 'application/json') {
-  const blob = new Blob([text], { type });
+  const blob = text instanceof Blob ? text : new Blob([text], { type });
   const url = URL.createObjectURL(blob);
   const a = el('a', { href: url, download: name });
   document.body.append(a);

@@ -65,3 +65,51 @@ def test_fe_ensemble_bad_size(tmp_path, capsys):
     f = small_request(tmp_path)
     assert main(["fe", str(f), "--ensemble", "0"]) == 2
     assert "members" in capsys.readouterr().err
+
+
+def read_vtk_series(folder, pvd_name):
+    """(times, meshes) of a ParaView collection and its .vtu files, read with meshio."""
+    import xml.etree.ElementTree as ET
+
+    import meshio
+
+    sets = ET.parse(folder / pvd_name).getroot().find("Collection")
+    times = [float(d.get("timestep")) for d in sets]
+    return times, [meshio.read(folder / d.get("file")) for d in sets]
+
+
+def test_fe_vtk_writes_a_paraview_series_that_reads_back(tmp_path, capsys):
+    """``--vtk DIR``: one .vtu per snapshot and a .pvd; meshio reads back the result's node
+    positions and connectivity at the .pvd's times, with the node and cable fields."""
+    import numpy as np
+
+    f = small_request(tmp_path)
+    out, folder = tmp_path / "out.json", tmp_path / "vtk"
+    assert main(["fe", str(f), "-o", str(out), "--vtk", str(folder)]) == 0
+    assert str(folder / "fe.pvd") in capsys.readouterr().err  # the summary line names it
+    snaps = json.loads(out.read_text())["snapshots"]
+    times, meshes = read_vtk_series(folder, "fe.pvd")
+    assert times == snaps["times"] and len(times) == 4
+    assert sorted(p.name for p in folder.iterdir()) == ["fe.pvd"] + [
+        f"fe_{k:04d}.vtu" for k in range(4)
+    ]
+    for k, mesh in enumerate(meshes):
+        np.testing.assert_array_equal(mesh.points, np.asarray(snaps["positions"][k]))
+        assert [b.type for b in mesh.cells] == ["line"]
+        np.testing.assert_array_equal(mesh.cells[0].data, np.asarray(snaps["elements"]))
+        assert {"displacement", "contact_state", "attached"} <= set(mesh.point_data)
+        assert {"tension", "strain", "taut", "internal"} <= set(mesh.cell_data)
+        np.testing.assert_array_equal(mesh.point_data["contact_state"], snaps["flags"][k])
+        np.testing.assert_array_equal(mesh.cell_data["tension"][0], snaps["tension"][k])
+
+
+def test_fe_vtk_needs_snapshots_and_a_single_run(tmp_path, capsys):
+    f = small_request(tmp_path)
+    d = json.loads(f.read_text())
+    d["snapshots"] = 0
+    f.write_text(json.dumps(d))
+    assert main(["fe", str(f), "--vtk", str(tmp_path / "v")]) == 2
+    assert "snapshots: must be at least 1 for --vtk" in capsys.readouterr().err
+    assert main(["fe", str(f), "--vtk", str(tmp_path / "v"), "--ensemble", "2"]) == 2
+    assert "--vtk" in capsys.readouterr().err
+    assert not (tmp_path / "v").exists()

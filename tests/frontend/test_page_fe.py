@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import re
+import zipfile
 
 import pytest
 
@@ -74,6 +75,13 @@ def test_fe_form_runs_the_server_defaults_and_shows_the_energy_balance(page):
     )
     _, body = http("GET", f"{page.base}/api/v1/jobs/{job}/result")
     result = json.loads(body)
+    with page.expect_download() as dl:  # the snapshots for ParaView, as the REST API zips them
+        page.click("#f-export-vtk")
+    assert dl.value.suggested_filename == f"spinweb-fe-{job}-vtk.zip"
+    with zipfile.ZipFile(dl.value.path()) as z:
+        names = z.namelist()
+    assert f"job-{job}/job-{job}.pvd" in names
+    assert len(names) == 1 + len(result["snapshots"]["times"])
     if "energy_balance" not in result:
         pytest.skip("the FE results have no energy_balance series yet (branch fedefaults)")
     n = len(result["t"])

@@ -107,7 +107,8 @@ def test_export_buttons_wait_for_a_result(page):
         assert page.is_disabled(b), b
         assert "Nothing to export yet" in (page.get_attribute(b, "title") or "")
     page.click("#tab-fe")
-    assert page.is_disabled("#f-export-json") and page.is_disabled("#f-export-csv")
+    for b in ("#f-export-json", "#f-export-csv", "#f-export-vtk"):
+        assert page.is_disabled(b), b
     page.click("#tab-analytical")
     wait_points(page, "#a-plot", RUN)
     assert page.is_enabled("#a-export-csv")

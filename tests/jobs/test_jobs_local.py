@@ -355,3 +355,43 @@ def test_openapi_documents_the_job_routes(local):
                  "/api/v1/jobs/{job_id}/cancel", "/api/v1/jobs/{job_id}/events"):  # fmt: skip
         assert path in paths, path
     assert "202" in paths["/api/v1/jobs"]["post"]["responses"]
+
+
+def test_fe_result_as_vtk_zip_reads_back_with_meshio(local, tmp_path):
+    """``GET /jobs/{id}/result?format=vtk``: a zip of the ParaView series; meshio reads back
+    the stored result's node positions and connectivity at the .pvd's times. Kinds without
+    snapshots are 422 at the query's format; an unfinished job 409."""
+    import io
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    import meshio
+    import numpy as np
+
+    fe_id = local.submit("fe", fe_params(t_end=10, samples=21))
+    r = local.client.get(f"/api/v1/jobs/{fe_id}/result", params={"format": "vtk"})
+    assert r.status_code == 409 and "queued" in r.json()["detail"]
+    assert local.runner.run(fe_id) == "succeeded"
+    r = local.client.get(f"/api/v1/jobs/{fe_id}/result", params={"format": "vtk"})
+    assert r.status_code == 200 and r.headers["content-type"] == "application/zip"
+    assert f'filename="job-{fe_id}-vtk.zip"' in r.headers["content-disposition"]
+    name = f"job-{fe_id}"
+    with zipfile.ZipFile(io.BytesIO(r.content)) as z:
+        assert sorted(z.namelist()) == [f"{name}/{name}.pvd"] + [
+            f"{name}/{name}_{k:04d}.vtu" for k in range(3)
+        ]
+        z.extractall(tmp_path)
+    snaps = local.client.get(f"/api/v1/jobs/{fe_id}/result").json()["snapshots"]
+    sets = ET.parse(tmp_path / name / f"{name}.pvd").getroot().find("Collection")
+    assert [float(d.get("timestep")) for d in sets] == snaps["times"] == [0.0, 5.0, 10.0]
+    for k, d in enumerate(sets):
+        mesh = meshio.read(tmp_path / name / d.get("file"))
+        np.testing.assert_array_equal(mesh.points, np.asarray(snaps["positions"][k]))
+        np.testing.assert_array_equal(mesh.cells[0].data, np.asarray(snaps["elements"]))
+        np.testing.assert_array_equal(mesh.cell_data["tension"][0], snaps["tension"][k])
+    sz_id = local.submit("sizing", sizing_params(1, 1))
+    assert local.runner.run(sz_id) == "succeeded"
+    r = local.client.get(f"/api/v1/jobs/{sz_id}/result", params={"format": "vtk"})
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["query", "format"]
+    assert "only fe jobs" in r.json()["detail"][0]["msg"]

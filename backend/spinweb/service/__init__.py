@@ -25,7 +25,15 @@ a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 from .analytical import simulate
 from .design import budgets, flywheel
 from .encode import dumps, dumps_str
-from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble, fe_params
+from .fe import (
+    estimate_fe,
+    estimate_fe_ensemble,
+    fe,
+    fe_ensemble,
+    fe_params,
+    fe_vtk_zip,
+    write_fe_vtk,
+)
 from .jobs import JobRun, check_job, run_job
 from .sizing import mission, sizing
 
@@ -40,9 +48,11 @@ __all__ = [
     "fe",
     "fe_ensemble",
     "fe_params",
+    "fe_vtk_zip",
     "flywheel",
     "mission",
     "run_job",
     "simulate",
     "sizing",
+    "write_fe_vtk",
 ]

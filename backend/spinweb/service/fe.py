@@ -3,10 +3,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+import orjson
 
 from spinweb.core import fe as core_fe
 from spinweb.core.fe import EnsembleResult, FEParams, FEResult
+from spinweb.core.fe import vtk as core_vtk
 from spinweb.schemas.errors import Loc, RequestInvalid, error
 from spinweb.schemas.fe import FEEnsembleRequest, FERequest
 
@@ -96,3 +101,31 @@ def fe_ensemble(
             progress=progress,
             cancel=cancel,
         )
+
+
+def _fe_data(result: FEResult | Mapping[str, Any] | str | bytes) -> Mapping[str, Any]:
+    if isinstance(result, FEResult):
+        return result.to_data()
+    if isinstance(result, str | bytes):
+        data = orjson.loads(result)
+        if not isinstance(data, Mapping):
+            raise RequestInvalid([error(("snapshots",), "the result is not an FE result")])
+        return data
+    return result
+
+
+def write_fe_vtk(
+    result: FEResult | Mapping[str, Any] | str | bytes, directory: str | Path, name: str = "fe"
+) -> Path:
+    """The snapshots of an FE result (the result, its data or its JSON) as ParaView files:
+    ``directory/NAME.pvd`` and one ``NAME_NNNN.vtu`` per snapshot; returns the ``.pvd``."""
+    data = _fe_data(result)
+    with reported():
+        return core_vtk.write_vtk(data, directory, name)
+
+
+def fe_vtk_zip(result: FEResult | Mapping[str, Any] | str | bytes, name: str = "fe") -> bytes:
+    """:func:`write_fe_vtk`'s files as a zip archive, in a folder ``NAME/``."""
+    data = _fe_data(result)
+    with reported():
+        return core_vtk.vtk_zip(data, name)

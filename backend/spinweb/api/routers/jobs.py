@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Depends, HTTPException, Query, Request, Response, status
+from fastapi.exceptions import RequestValidationError
 from sse_starlette.sse import EventSourceResponse
 from starlette.concurrency import run_in_threadpool
 
@@ -33,7 +34,7 @@ from spinweb.schemas.jobs import (
     JobList,
     JobStatus,
 )
-from spinweb.service import check_job
+from spinweb.service import check_job, fe_vtk_zip
 
 from ..deps import SettingsDep
 
@@ -189,28 +190,43 @@ def get_job(job_id: str, jobs: JobsDep) -> JobDetail:
 
 @router.get(
     "/{job_id}/result",
-    summary="The result of a finished job (JSON, or CSV)",
+    summary="The result of a finished job (JSON, CSV, or VTK for ParaView)",
     responses={
         200: {
-            "content": {"application/json": {}, "text/csv": {}},
+            "content": {"application/json": {}, "text/csv": {}, "application/zip": {}},
             "description": "The result (also the series so far of a failed or cancelled FE "
-            "run, whose `status` says so).",
+            "run, whose `status` says so); `format=vtk`: a zip of the FE snapshots as a "
+            "ParaView time series (`job-ID/job-ID.pvd` and one `.vtu` per snapshot).",
         },
         404: {"description": "No such job."},
-        409: {"description": "Not finished yet, or ended without a result."},
+        409: {"description": "Not finished yet, or ended without a result (or snapshots)."},
+        422: {"description": "`format=vtk` for a job that is not of kind `fe`."},
     },
 )
 def get_result(
     job_id: str,
     jobs: JobsDep,
     format: Annotated[
-        Literal["json", "csv"],
-        Query(description="json: the whole result; csv: the time series (fe) or the cells."),
+        Literal["json", "csv", "vtk"],
+        Query(
+            description="json: the whole result; csv: the time series (fe) or the cells; "
+            "vtk (fe only): the snapshots as VTK files for ParaView, zipped (docs/fe.md)."
+        ),
     ] = "json",
 ) -> Response:
     """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`
     (docs/api.md)."""
     job = _get(jobs, job_id)
+    if format == "vtk" and job.kind != "fe":
+        raise RequestValidationError(
+            [
+                error(
+                    ("query", "format"),
+                    f"only fe jobs have snapshots for VTK; job {job_id} is of kind {job.kind!r}",
+                    "no_vtk",
+                )
+            ]
+        )
     if not job.terminal:
         raise HTTPException(
             status.HTTP_409_CONFLICT,
@@ -231,6 +247,16 @@ def get_result(
             )
         headers["Content-Disposition"] = f'attachment; filename="job-{job_id}.csv"'
         return Response(res.csv_text, media_type="text/csv", headers=headers)
+    if format == "vtk":
+        try:
+            archive = fe_vtk_zip(res.json_text, f"job-{job_id}")
+        except RequestInvalid as exc:
+            why = "; ".join(e["msg"] for e in exc.errors)
+            raise HTTPException(
+                status.HTTP_409_CONFLICT, detail=f"job {job_id} has no VTK form: {why}"
+            ) from None
+        headers["Content-Disposition"] = f'attachment; filename="job-{job_id}-vtk.zip"'
+        return Response(archive, media_type="application/zip", headers=headers)
     return Response(res.json_text, media_type="application/json", headers=headers)
 
 

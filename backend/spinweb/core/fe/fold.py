@@ -278,6 +278,12 @@ def arms_model(p: FEParams) -> Model:
         x[base + ne, :2] = r_h * er - hl * et
         flag[base + ne] = FREE
     mass = lumped_masses(P, elements, element_mass)
+    straight = np.zeros((P, 3))  # the deployed arms: straight and radial
+    for a in range(n):
+        theta = ARM_ANGLE_0 + 2.0 * math.pi * a / n
+        q = np.arange(per_arm)
+        straight[a * per_arm : (a + 1) * per_arm, 0] = (r_h + q * hl) * math.cos(theta)
+        straight[a * per_arm : (a + 1) * per_arm, 1] = (r_h + q * hl) * math.sin(theta)
     corners_a = np.array(corners, dtype=np.int64)
     mass[corners_a] += sysm.corner_mass
     return Model(
@@ -295,6 +301,7 @@ def arms_model(p: FEParams) -> Model:
         chain_root_angle=np.array(angles),
         arm_material=H,
         n_arms=n,
+        rest_positions=straight,
         info={
             "initial_free_length": H if p.initial_state == "deployed" else hl,
             "coil_angle_step": delta,

@@ -69,7 +69,8 @@ class Model:
         Nodes with the same group move as one while the web is held folded
         (``two_step``); ``None`` when the model has no hold.
     rest_positions : (P, 3) float array or None
-        The deployed (flat) reference geometry of the web, for pictures.
+        The deployed reference geometry: the flat web, or the straight radial arms (for
+        pictures and the snapshots' displacements).
     internal : (E,) bool array
         Elements with both ends tied (inside the rigid hub; left out of the dynamics and of
         ``taut_fraction``).
@@ -117,6 +118,16 @@ class Model:
     def stiffness(self) -> FloatArray:
         """``k = E A / l0`` per element [N/m]."""
         return self.ea / self.rest_length
+
+    def elastic_tension(self, x: FloatArray) -> FloatArray:
+        """Each element's elastic tension ``EA max(l / l0 - 1, 0)`` [N] at node positions
+        ``x`` (P, 3) [m], as the kernel's diagnostics compute it; 0 for the internal
+        elements (inside the rigid hub, no force)."""
+        d = x[self.elements[:, 1]] - x[self.elements[:, 0]]
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        tension = self.stiffness() * np.maximum(length - self.rest_length, 0.0)
+        tension[self.internal] = 0.0
+        return tension
 
     def omega_max(self) -> float:
         """Upper bound of the mesh's top angular frequency [rad/s].

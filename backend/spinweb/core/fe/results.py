@@ -35,13 +35,49 @@ STATUSES = (Status.SUCCEEDED.value, Status.FAILED.value, Status.CANCELLED.value)
 
 @dataclass
 class Snapshots:
-    """Node positions at chosen times: ``times`` (k,) [s], ``positions`` (k, P, 3) float32 [m]."""
+    """The web at chosen times (docs/fe.md, "Snapshots").
+
+    Per snapshot: ``times`` (k,) [s], ``positions`` (k, P, 3) float32 [m], ``flags`` (k, P)
+    int8 (each node's contact state: 0 free, 1 in contact, 2 tied, 3 slipping, 4 gripped)
+    and ``tension`` (k, E) float32 [N] (each cable's elastic tension ``EA max(l/l0 - 1, 0)``
+    from the double-precision state; 0 inside the rigid hub). Once per run:
+    ``rest_positions`` (P, 3) [m] (the flat web, or the straight radial arms),
+    ``rest_length`` (E,) [m] and ``axial_stiffness`` (E,) ``EA`` [N]. The per-snapshot
+    fields other than positions are empty (0 rows) in results made without them.
+    """
 
     times: np.ndarray
     positions: np.ndarray
+    flags: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
+    tension: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.float32))
+    rest_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    rest_length: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    axial_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __len__(self) -> int:
         return int(self.times.shape[0])
+
+    def to_data(self) -> dict[str, Any]:
+        """The JSON form: positions rounded to 0.1 mm, tensions to float32's 7 significant
+        digits (the shortest decimal that reads back as the same float32)."""
+        return {
+            "times": self.times,
+            "positions": np.round(self.positions.astype(np.float64), 4),
+            "flags": self.flags.astype(np.int64),
+            "tension": _float32_digits(self.tension),
+            "rest_positions": np.round(np.asarray(self.rest_positions, dtype=np.float64), 6),
+            "rest_length": np.asarray(self.rest_length, dtype=np.float64),
+            "axial_stiffness": np.asarray(self.axial_stiffness, dtype=np.float64),
+        }
+
+
+def _float32_digits(a: np.ndarray) -> np.ndarray:
+    """``a`` as float64 holding the shortest decimals of its float32 values (short JSON)."""
+    a32 = np.asarray(a, dtype=np.float32)
+    out = np.zeros(a32.shape)
+    nz = a32 != 0.0
+    out[nz] = a32[nz].astype(str).astype(np.float64)
+    return out
 
 
 @dataclass
@@ -86,15 +122,14 @@ class FEResult(Result):
     failure: str | None = None
 
     def payload(self) -> dict[str, Any]:
-        """Series (arrays), summary, warnings, units, snapshots (positions rounded to 0.1 mm)
-        and the inputs."""
+        """Series (arrays), summary, warnings, units, snapshots (:meth:`Snapshots.to_data`,
+        with ``elements``) and the inputs."""
         out: dict[str, Any] = dict(self.series)
         out["summary"] = self.summary
         out["warnings"] = list(self.warnings)
         out["units"] = {k: u for k, u in SERIES_UNITS.items() if k in self.series}
         out["snapshots"] = {
-            "times": self.snapshots.times,
-            "positions": np.round(self.snapshots.positions.astype(np.float64), 4),
+            **self.snapshots.to_data(),
             "elements": self.elements.astype(np.int64),
         }
         out["inputs"] = self.inputs

@@ -302,6 +302,8 @@ def run(
     )
     snap_times: list[float] = []
     snap_pos: list[np.ndarray] = []
+    snap_flags: list[np.ndarray] = []  # contact state of each node (docs/fe.md, "Snapshots")
+    snap_tension: list[np.ndarray] = []  # elastic tension of each element [N]
     warnings = list(p.warnings)
     H_arm = full.arm_material
 
@@ -356,6 +358,8 @@ def run(
         if k in snap_set:
             snap_times.append(float(t_grid[k]))
             snap_pos.append(x.astype(np.float32))
+            snap_flags.append(flag.astype(np.int8))
+            snap_tension.append(full.elastic_tension(x).astype(np.float32))
         if E > ENERGY_BLOWUP * (E0 + hub[K.H_WORK_ABS]) + 1e-9:
             return (
                 f"instability at t = {t_grid[k]:.6g} s: the energy {E:.6g} J exceeds "
@@ -450,9 +454,17 @@ def run(
         "omega": float(hub[K.H_OMEGA]),
         "theta": float(hub[K.H_THETA]),
     }
+    P, E = full.n_nodes, full.n_elements
     snaps = Snapshots(
         np.array(snap_times),
-        np.stack(snap_pos) if snap_pos else np.zeros((0, full.n_nodes, 3), dtype=np.float32),
+        np.stack(snap_pos) if snap_pos else np.zeros((0, P, 3), dtype=np.float32),
+        flags=np.stack(snap_flags) if snap_flags else np.zeros((0, P), dtype=np.int8),
+        tension=np.stack(snap_tension) if snap_tension else np.zeros((0, E), dtype=np.float32),
+        rest_positions=(
+            full.rest_positions if full.rest_positions is not None else np.zeros((0, 3))
+        ),
+        rest_length=full.rest_length.copy(),
+        axial_stiffness=full.ea.copy(),
     )
     return FEResult(
         status=Status(status),
