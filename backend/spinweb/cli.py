@@ -244,13 +244,18 @@ def _fe_ensemble(args: argparse.Namespace, params: Any) -> int:
         s = m["summary"]
         taut = s.get("taut_fraction_final")
         radius = s.get("corner_radius_final")
+        balance = s.get("energy_balance_max")
         print(
             f"member {m['member']}: {m['status']}, omega_0 {m['omega_0']:.12g} rad/s, "
             f"taut {'-' if taut is None else f'{taut:.3f}'}, corner radius "
             f"{'-' if radius is None else f'{radius:.4g}'} m, deployed {s.get('deployed')}, "
-            f"wound back {s.get('nodes_wound_back')}",
+            f"wound back {s.get('nodes_wound_back')}, energy balance "
+            f"{'-' if balance is None else f'{balance:.2%}'}",
             file=sys.stderr,
         )
+        for warning in m.get("warnings", []):
+            if warning.startswith("numerical error"):
+                print(f"warning: member {m['member']}: {warning}", file=sys.stderr)
     share = result.fractions.get("deployed")
     if share is not None:
         print(f"deployed in {share:.0%} of the members that ran", file=sys.stderr)

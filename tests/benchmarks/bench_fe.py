@@ -4,6 +4,11 @@ The paper's one-step case (w = 2.5 m, 200 s simulated, E = 180 GPa, no stiffness
 scaling) on one core: wall time, nanoseconds per element per step, peak memory, and the
 same step in plain numpy (:mod:`spinweb.core.fe.reference`) timed in the same run.
 
+Paired in the same run, the cost of the physical model: the undamped, frictionless, sticking
+model (damping 0, mass_damping 0, contact_friction null) against the defaults (damping 0.05,
+mass_damping 0.02 1/s, contact_friction 0.3), the same case and time, alternately, twice each;
+their ns per element-step and the ratio, with the machine's load average before and after.
+
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
 """
@@ -43,6 +48,42 @@ def case(t_end: float, mesh_width: float = 2.5) -> dict:
     return p
 
 
+BARE = {"damping": 0.0, "mass_damping": 0.0, "contact_friction": None}
+
+
+def default_case(t_end: float) -> dict:
+    """The shortest request of the same case: every optional field its default."""
+    p = case(t_end)
+    minimal = {k: p[k] for k in ("system", "control", "deployment", "mesh_width")}
+    minimal["simulation"] = {"t_end": t_end, "samples": p["simulation"]["samples"]}
+    minimal["snapshots"] = p["snapshots"]
+    return minimal
+
+
+def paired(t_end: float, repeats: int = 2) -> dict:
+    """Bare model vs defaults, alternately in the same process: kernel ns per element-step."""
+    variants = {"bare": {**default_case(t_end), **BARE}, "defaults": default_case(t_end)}
+    ns: dict[str, list[float]] = {k: [] for k in variants}
+    balance = {}
+    load0 = os.getloadavg()
+    for _ in range(repeats):
+        for name, p in variants.items():
+            r = run(p)
+            ns[name].append(r.summary["ns_per_element_step"])
+            balance[name] = r.summary["energy_balance_max"]
+    load1 = os.getloadavg()
+    best = {k: min(v) for k, v in ns.items()}
+    return {
+        "t_end": t_end,
+        "ns_per_element_step": ns,
+        "best": best,
+        "defaults_over_bare": best["defaults"] / best["bare"],
+        "energy_balance_max": balance,
+        "load_average_before": load0,
+        "load_average_after": load1,
+    }
+
+
 def cpu_model() -> str:
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
@@ -78,7 +119,10 @@ def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float
             pl.params.mass_damping,
             pl.params.friction_coefficient,
             0.0,
+            st.fdprev,
         ]
+        if fn is K.advance_jit:
+            args.append(st.fric)
         fn(*args)  # warm-up / compile
         args[16] = n
         t0 = time.perf_counter()
@@ -112,6 +156,7 @@ def main() -> None:
     ns = r.summary["kernel_time"] / (steps * ne) * 1e9
 
     jit_step, np_step = time_numpy_step(p, 2000 if args.quick else 5000, 50 if args.quick else 200)
+    pair = paired(t_end)
 
     scaling = []
     for w in (5.0, 2.5, 1.25):
@@ -150,6 +195,7 @@ def main() -> None:
         "peak_python_alloc_MB": peak_py / 1e6,
         "peak_rss_MB": rss / 1e6,
         "scaling": scaling,
+        "paired_bare_vs_defaults": pair,
         "summary": {
             k: r.summary[k]
             for k in ("omega_hub_min", "t_deployed", "corner_radius_final", "taut_fraction_final")

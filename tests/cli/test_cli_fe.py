@@ -30,6 +30,30 @@ def test_fe_run_writes_json_and_csv(tmp_path, capsys):
     assert "100%" in capsys.readouterr().err  # the progress bar
 
 
+def test_fe_prints_the_numerical_error_warning(tmp_path, capsys):
+    """An undamped arms run chatters: ``spinweb fe`` prints the result's warning, with its
+    cause and remedy, on stderr (the run itself succeeds: exit 0)."""
+    import math
+
+    d = {
+        "system": json.loads(EXAMPLE.read_text())["system"],
+        "control": {"law": "none"},
+        "simulation": {"t_end": 20.0, "samples": 201, "omega_0": math.pi / 10},
+        "deployment": "arms",
+        "arm_elements": 40,
+        "damping": 0,
+        "mass_damping": 0,
+        "contact_friction": None,
+    }
+    f, out = tmp_path / "bare.json", tmp_path / "out.json"
+    f.write_text(json.dumps(d))
+    assert main(["fe", str(f), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: numerical error: the energy balance" in err
+    assert "chatter" in err and "set damping" in err
+    assert json.loads(out.read_text())["summary"]["energy_balance_max"] > 0.01
+
+
 def test_fe_estimate(tmp_path):
     f = small_request(tmp_path)
     out = tmp_path / "est.json"

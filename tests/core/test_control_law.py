@@ -118,6 +118,7 @@ def test_fe_kernel_applies_the_droop_law_at_the_mid_step_rate() -> None:
         FK.advance_jit(
             x, v, v.copy(), mass, 1.0 / mass, flag, elem, l0, kel, np.zeros(1), False,
             0.0, force, hub, ctrl, pl.dt, 1, m.hub_radius, 1.0, 0.0, math.inf, t,
+            np.zeros(len(l0)), np.zeros((len(x), 2)),
         )  # fmt: skip
         w = hub[FK.H_OMEGA]
         expected = 30.0 * (1.0 - 0.5 * (om + w)) if t < 0.05 else 0.0

@@ -18,15 +18,22 @@ def paper_system(**over: Any) -> dict[str, Any]:
 
 DROOP = {"law": "droop", "torque_max": 126.0, "omega_max": PI_10}
 
+#: The undamped, frictionless model with the paper's sticking (kinematic) contact: what the
+#: conservation and closed-form tests need (the defaults damp and have Coulomb friction).
+UNDAMPED: dict[str, Any] = {"damping": 0.0, "mass_damping": 0.0, "contact_friction": None}
+
 
 def uncontrolled_arms(**over: Any) -> dict[str, Any]:
     """Arms-only params, M = 0 from pi/10 for 40 s: they coil off, the hub reverses and winds
-    them back (contact events of every kind)."""
+    them back (contact events of every kind). 40 elements per arm (not the default 80): the
+    tests that use it check conservation and contact events, not the agreement with the
+    analytical model, so the cheaper arm does."""
     return {
         "system": paper_system(),
         "control": {"law": "none"},
         "simulation": {"t_end": 40.0, "samples": 401, "omega_0": PI_10},
         "deployment": "arms",
+        "arm_elements": 40,
         "snapshots": 0,
         **over,
     }

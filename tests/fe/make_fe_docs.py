@@ -83,16 +83,66 @@ def fig_fold():
 
 
 def arms_run(web_mass, ctrl, t_end, **over):
+    """The arms study of docs/fe.md as it was made: damping 0.05, the sticking contact and 40
+    elements per arm, named explicitly (the defaults are now friction 0.3 and 80 elements;
+    default_requests() measures those)."""
     p = {
         "system": dict(SYS, web_mass=web_mass),
         "control": ctrl,
         "simulation": {"t_end": t_end, "samples": int(t_end * 10) + 1, "omega_0": PI_10},
         "deployment": "arms",
         "damping": 0.05,
+        "mass_damping": 0.0,
+        "contact_friction": None,
+        "arm_elements": 40,
         "snapshots": 0,
     }
     p.update(over)
     return run(p)
+
+
+def default_requests(numbers):
+    """Issue 12's cases as the shortest requests (every optional field its default): the three
+    arms-only cases over the default 300 s against both analytical arm models, and the
+    paper's one-step case as a 4-member ensemble (docs/fe.md, "Defaults")."""
+    from spinweb.core.fe import run_ensemble
+
+    out = {}
+    for case, wm, ctrl in (
+        ("arms, uncontrolled", 122.0, {"law": "none"}),
+        ("arms, droop 126 N m / pi/10", 122.0, DROOP),
+        ("arms, point mass 0.04 kg, uncontrolled", 0.04, {"law": "none"}),
+    ):
+        p = {"system": dict(SYS, web_mass=wm), "control": ctrl, "deployment": "arms"}
+        if ctrl["law"] == "none":
+            p["simulation"] = {"omega_0": PI_10}
+        r = run(p)
+        s = r.series
+        row = {k: r.summary[k] for k in ("energy_balance_max", "t_energy_balance_max",
+                                          "momentum_balance_max", "omega_hub_min",
+                                          "t_hub_reversal", "wall_time")}  # fmt: skip
+        row["status"] = r.status
+        for window in (25.0, 40.0):
+            n = int(np.count_nonzero(s["t"] <= window + 1e-9))
+            for model in ("paper", "lagrange"):
+                A = analytical(wm, ctrl, float(s["t"][n - 1]), n,
+                               r.summary["initial_free_length"], model).series  # fmt: skip
+                row[f"{model} max dL/H, dw/w0 (0-{window:g} s)"] = (
+                    float(np.abs(s["arm_length"][:n] - A["arm_length"]).max() / 50.0),
+                    float(np.abs(s["omega_hub"][:n] - A["omega_hub"]).max() / PI_10),
+                )
+        out[case] = row
+    web = {"system": SYS, "control": DROOP, "deployment": "one_step", "mesh_width": 2.5,
+           "simulation": {"t_end": 300.0}}  # fmt: skip
+    e = run_ensemble(web, members=4, workers=2)
+    out["one step (4 members)"] = [
+        {k: m["summary"][k] for k in ("taut_fraction_final", "corner_radius_final",
+                                      "energy_balance_max", "t_energy_balance_max",
+                                      "momentum_balance_max", "omega_hub_min", "t_deployed",
+                                      "torque_peak", "energy_hub", "nodes_wound_back")}
+        for m in e.members
+    ]  # fmt: skip
+    numbers["default requests"] = out
 
 
 def analytical(web_mass, ctrl, t_end, samples, L0, model):
@@ -284,6 +334,7 @@ def main():
     independence(numbers)
     if not a.skip_web:
         web_cases(numbers)
+        default_requests(numbers)
     print(json.dumps(numbers, indent=1, default=str))
 
 

@@ -116,6 +116,8 @@ class Continuation:
             self.p.mass_damping,
             self.p.friction_coefficient,
             self.t,
+            st.fdprev,
+            st.fric,
         )
         self.t += steps * self.pl.dt
         return st.diagnostics(self.hub, self.pl.dt)

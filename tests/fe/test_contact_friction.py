@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from fe_cases import PI_10, paper_system, rejected_field, uncontrolled_arms
+from fe_cases import PI_10, UNDAMPED, paper_system, rejected_field, uncontrolled_arms
 
 from spinweb.core.fe import TIED, FEParams, Model, reference, run
 from spinweb.core.fe.mesh import CONTACT, GRIP, SLIP
@@ -61,6 +61,7 @@ def _drum(
         "deployment": "arms",
         "snapshots": 0,
         "cfl": cfl,
+        **UNDAMPED,  # the closed forms have no damping
         "contact_friction": mu,
     }
     r = run(p, model=model, velocity=np.zeros((2, 3)) if velocity is None else velocity)
@@ -100,7 +101,12 @@ def test_friction_clutch_keeps_momentum_and_takes_the_closed_form_energy(J):
     L = s["angular_momentum"]
     assert np.abs(L - L[0]).max() <= 1e-12 * abs(L[0])
     heat = 0.5 * J * OMEGA_HUB**2 - 0.5 * (J + MASS * R_H**2) * w_f**2
-    assert s["energy_dissipated"][-1] == pytest.approx(heat, rel=0.01)
+    # the dissipation the kernel tracks (friction heat while sliding, the merge when it
+    # sticks) is the closed form, and balances the scheme's energy throughout the slide
+    assert s["energy_dissipated"][-1] == pytest.approx(heat, rel=1e-5)
+    assert r.summary["energy_dissipated_friction"] > 0.8 * heat
+    assert r.summary["energy_balance_max"] < 1e-4
+    assert r.summary["momentum_balance_max"] < 1e-12
 
 
 def test_many_sliding_nodes_lock_onto_a_very_light_hub():
@@ -135,6 +141,7 @@ def test_many_sliding_nodes_lock_onto_a_very_light_hub():
         "simulation": {"t_end": 3.0, "samples": 301, "omega_0": OMEGA_HUB},
         "deployment": "arms",
         "snapshots": 0,
+        **UNDAMPED,
         "contact_friction": MU,
     }
     r = run(p, model=model, velocity=np.zeros((k + 1, 3)))
@@ -143,6 +150,13 @@ def test_many_sliding_nodes_lock_onto_a_very_light_hub():
     assert r.series["omega_hub"][-1] == pytest.approx(w_f, rel=1e-3)
     assert r.series["omega_corner"][-1] == pytest.approx(w_f, rel=1e-3)
     assert (r.final_state["flag"][1:] == GRIP).all()
+    # the scheme's energy is the closed form's at the end, but the lock-up is one violent step
+    # (the eight nodes' friction swings the light hub from 2 to -3.6 rad/s within it), and the
+    # energy balance shows that step's error: about 5 % of the energy (1e-9 for one node)
+    heat = 0.5 * J * OMEGA_HUB**2 - 0.5 * (J + k * MASS * R_H**2) * w_f**2
+    E = r.series["kinetic_energy"] + r.series["strain_energy"]
+    assert E[0] - E[-1] == pytest.approx(heat, rel=1e-6)
+    assert 0.01 < r.summary["energy_balance_max"] < 0.06
 
 
 def test_gripped_node_slips_when_the_hub_outruns_friction_and_grips_again():
@@ -218,7 +232,12 @@ def test_angular_momentum_is_kept_through_slip_and_stick(mu):
     L = r.series["angular_momentum"]
     assert r.summary["captures"] > 10 and r.summary["releases"] > 10
     assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])
-    assert r.series["energy_dissipated"][-1] > 0.0  # friction and damping only take energy
+    assert r.summary["momentum_balance_max"] <= 1e-9
+    assert (r.summary["energy_dissipated_friction"] > 0.0) == (mu > 0.0)
+    # they only take energy (the cable damping's booking, paired with the scheme's energy,
+    # may step back by rounding-level amounts, ~1e-9 J, in a quiet interval)
+    assert np.diff(r.series["energy_dissipated"]).min() > -1e-6
+    assert r.summary["energy_balance_max"] < 0.01
 
 
 def test_large_friction_approaches_the_sticking_contact():
@@ -226,7 +245,7 @@ def test_large_friction_approaches_the_sticking_contact():
     coil off, the hub reverses and winds them back; with mu = 100 the arm length and the hub
     rate follow the sticking contact, with mu = 0.3 the hub cannot drag the wound arms."""
     p = uncontrolled_arms(damping=0.05)
-    stick = run(p).series
+    stick = run({**p, "contact_friction": None}).series
 
     def gap(mu):
         s = run({**p, "contact_friction": mu}).series
@@ -245,15 +264,17 @@ def test_contact_friction_is_validated(value):
     assert rejected_field("contact_friction", value) == "contact_friction"
 
 
-def test_default_is_the_sticking_contact():
+def test_default_is_coulomb_friction_and_null_the_sticking_contact():
     p = {"system": paper_system(), "control": {"law": "none"}}
     p["simulation"] = {"t_end": 1.0, "omega_0": PI_10}
     fp = FEParams.from_dict(p)
-    assert fp.contact_friction is None and fp.friction_coefficient == math.inf
-    assert FEParams.from_dict({**p, "contact_friction": None}) == fp
-    assert FEParams.from_dict(fp.as_dict()) == fp
+    assert fp.contact_friction == 0.3 and fp.friction_coefficient == 0.3
+    stick = FEParams.from_dict({**p, "contact_friction": None})
+    assert stick.contact_friction is None and stick.friction_coefficient == math.inf
+    for q in (fp, stick):
+        assert FEParams.from_dict(q.as_dict()) == q
 
 
 def test_numpy_reference_refuses_friction():
     with pytest.raises(ValueError, match="sticking contact only"):
-        reference.advance_numpy(*([None] * 20), 0.3, 0.0)
+        reference.advance_numpy(*([None] * 20), 0.3, 0.0, None)

@@ -14,6 +14,7 @@ pytestmark = pytest.mark.slow
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[2] / "examples"
 S = 100.0
+PAPER_KEYS = ("hub_mass", "hub_radius", "web_side", "web_mass", "corner_mass", "arms")
 _cache: dict[str, object] = {}
 
 
@@ -32,24 +33,30 @@ def test_one_step_droop_corners_deploy():
 
 
 def test_one_step_droop_cables_taut_at_300s():
-    """The issue's criterion, >= 90 % of the cables taut at 300 s, on the paper's one-step
-    case with a frictional hub contact (mu = 0.3) and the web's slow motion damped (c = 0.02
-    1/s): examples/fe_one_step_droop_friction.json. The late state is chaotic, so it is
-    checked on every member of an ensemble (omega_0 perturbed in its ninth digit), not on one
-    lucky run (docs/fe.md, "What keeps the web slack"). With the sticking contact the hub
-    winds part of the slack inner web back in some members; undamped, the cables flicker."""
-    import json
-
+    """Issue 12's criterion on the shortest request: the paper's one-step case with only
+    system, control (droop 126 N m / pi/10), deployment, mesh_width and t_end = 300 s, every
+    other field its default (damping 0.05, mass damping 0.02 1/s, Coulomb friction 0.3 at the
+    hub) deploys: >= 90 % of the cables taut and the corners at >= 95 % of S/sqrt(2) at 300 s.
+    The late state is chaotic, so it is checked on every member of an ensemble (omega_0
+    perturbed in its ninth digit), not on one lucky run (docs/fe.md, "What keeps the web
+    slack"). With the old defaults (undamped, sticking) the web stayed slack (58 % of
+    S/sqrt(2), 0.6 % taut)."""
     from spinweb.core.fe import run_ensemble
 
-    p = json.loads((EXAMPLES / "fe_one_step_droop_friction.json").read_text())
-    p["snapshots"] = 0
+    p = {
+        "system": {k: paper_system()[k] for k in PAPER_KEYS},
+        "control": dict(DROOP),
+        "deployment": "one_step",
+        "mesh_width": 2.5,
+        "simulation": {"t_end": 300.0},
+    }
     e = run_ensemble(p, members=4, workers=2)
     assert e.status == "succeeded", e.message
     for m in e.members:
         s = m["summary"]
         assert s["taut_fraction_final"] >= 0.90, s
         assert s["corner_radius_final"] >= 0.95 * S / math.sqrt(2.0), s
+        assert s["momentum_balance_max"] < 1e-9, s
     assert e.fractions["deployed"] == 1.0
 
 
@@ -98,7 +105,9 @@ def test_mesh_refinement_converges():
             "control": dict(DROOP),
             "simulation": {"t_end": 12.0, "samples": 25},
             "mesh_width": w,
-            "damping": 0.05,
+            "damping": 0.05,  # the documented study: damped, sticking contact
+            "mass_damping": 0.0,
+            "contact_friction": None,
             "snapshots": 0,
         }
         out[w] = run(p).series

@@ -65,14 +65,36 @@ def test_bad_input_names_the_field(over, field):
 
 
 def test_defaults():
+    """The shortest request gets the recommended physical model (docs/fe.md, "Defaults"),
+    the same values defaults() shows; the undamped, frictionless, sticking model is one
+    explicit request away."""
+    from spinweb.core.fe.params import defaults
+
     p = FEParams.from_dict(params())
+    D = defaults("one_step")
     assert p.deployment == "one_step"
     assert p.mesh_width == 2.5
     assert p.youngs_modulus == 180e9 and p.density == 1540.0
-    assert p.damping == 0.0
+    assert (p.damping, p.mass_damping, p.contact_friction) == (0.05, 0.02, 0.3)
+    assert (D["damping"], D["mass_damping"], D["contact_friction"]) == (0.05, 0.02, 0.3)
     assert p.omega_0 == PI_10  # droop: omega_max
     assert p.snapshots == 50
     assert FEParams.from_dict(p.as_dict()) == p
+    arms = FEParams.from_dict(params(deployment="arms"))
+    assert (arms.damping, arms.mass_damping, arms.contact_friction) == (0.05, 0.0, 0.3)
+    assert arms.arm_elements == defaults("arms")["arm_elements"] == 80
+    assert defaults("two_step")["mass_damping"] == 0.02
+    bare = FEParams.from_dict(params(damping=0, mass_damping=0, contact_friction=None))
+    assert (bare.damping, bare.mass_damping, bare.contact_friction) == (0.0, 0.0, None)
+    # every optional field of a request has its default there, and only those
+    assert set(D) == {
+        "simulation", "deployment", "mesh_width", "cable", "damping", "mass_damping",
+        "contact_friction", "cfl", "snapshots", "arm_elements", "hold_factor",
+        "coil_prestrain", "initial_state", "fold",
+    }  # fmt: skip
+    with pytest.raises(InvalidInput) as err:
+        defaults("three_step")
+    assert err.value.field == "deployment"
 
 
 def test_hub_radius_and_mesh_width():
@@ -141,42 +163,127 @@ def test_estimate():
     assert 1e-4 < e["time_step"] <= 0.8 * e["stable_time_step"] * (1 + 1e-9)
     assert e["steps"] * e["time_step"] == pytest.approx(200.0)
     assert e["node_steps"] == e["nodes"] * e["steps"]
-    # the CFL limit of the net is the cable wave transit of one element
-    assert e["stable_time_step"] == pytest.approx(2.5 / math.sqrt(180e9 / 1540), rel=1e-6)
+    # the CFL limit of the net is the cable wave transit of one element, shortened by the
+    # (default) damping ratio 0.05 as (sqrt(1 + z^2) - z)
+    transit = 2.5 / math.sqrt(180e9 / 1540)
+    z = 0.05
+    assert e["stable_time_step"] == pytest.approx(transit * (math.sqrt(1 + z * z) - z), rel=1e-6)
+    bare = estimate(params(damping=0.0, simulation={"t_end": 200.0, "samples": 1001}))
+    assert bare["stable_time_step"] == pytest.approx(transit, rel=1e-6)
 
 
-@pytest.mark.parametrize("cmass", [0.0, 0.5])
-def test_kernel_matches_numpy_reference(cmass):
-    p = FEParams.from_dict(params())
-    pl = solver.plan(p)
-    states = []
+# the kernel's accumulators its numpy twin keeps too (all but the friction's)
+ACCUMULATORS = (
+    K.H_WORK,
+    K.H_WORK_ABS,
+    K.H_IMPULSE,
+    K.H_IMPULSE_ABS,
+    K.H_DISS_DAMPING,
+    K.H_DISS_MASS,
+    K.H_DISS_CAPTURE,
+    K.H_MASS_PENDING,
+)
+
+
+def _kernel_and_numpy(model, x, v, p, beta, steps):
+    """``steps`` of the kernel and of its numpy twin from the same state: (x, v, hub, flag)
+    of each."""
+    pl = solver.plan(p, model)
+    out = []
     for fn in (K.advance_jit, reference.advance_numpy):
-        m = pl.model
-        st = solver._State(m, m.x, initial_velocity(m, p.omega_0), m.flag)
+        st = solver._State(model, x, v, model.flag)
         hub = np.zeros(K.H_SIZE)
-        hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = p.omega_0
-        hub[K.H_J] = m.hub_inertia
-        args = (
+        hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = hub[K.H_OMEGA0] = p.omega_0
+        hub[K.H_J] = model.hub_inertia
+        args = [
             *st.kernel_arrays(),
-            0.0,
+            beta,
             st.force,
             hub,
             p.control.pack(),
             pl.dt,
-            300,
-            6.3,
+            steps,
+            model.hub_radius,
             1.0,
-            cmass,
+            p.mass_damping,
             math.inf,
             0.0,
-        )
+            st.fdprev,
+        ]
+        if fn is K.advance_jit:
+            args.append(st.fric)
         fn(*args)
-        states.append((st.x.copy(), st.v.copy(), hub.copy(), st.flag.copy()))
-    (x1, v1, h1, f1), (x2, v2, h2, f2) = states
+        out.append((st.x.copy(), st.v.copy(), hub.copy(), st.flag.copy()))
+    return out
+
+
+@pytest.mark.parametrize(("zeta", "cmass"), [(0.0, 0.0), (0.0, 0.5), (0.05, 0.02)])
+def test_kernel_matches_numpy_reference(zeta, cmass):
+    """The web's start (the coil lets go), 300 steps: state, hub rate and every energy and
+    impulse accumulator the same."""
+    p = FEParams.from_dict(params(damping=zeta, mass_damping=cmass, contact_friction=None))
+    m = build_model(p)
+    beta = 2.0 * zeta / m.omega_max()
+    (x1, v1, h1, f1), (x2, v2, h2, f2) = _kernel_and_numpy(
+        m, m.x, initial_velocity(m, p.omega_0), p, beta, 300
+    )
     assert np.abs(x1 - x2).max() < 1e-9
     assert np.abs(v1 - v2).max() < 1e-7
     assert h1[K.H_OMEGA] == pytest.approx(h2[K.H_OMEGA], rel=1e-11)
     assert (f1 == f2).all()
+    for k in ACCUMULATORS:
+        assert h1[k] == pytest.approx(h2[k], rel=1e-9, abs=1e-10), k
+    assert (h1[K.H_DISS_MASS] > 0.0) == (cmass > 0.0)
+
+
+def test_kernel_matches_numpy_reference_through_captures():
+    """A damped chain thrown at the hub (sticking contact, mass damping, droop torque): two
+    nodes are captured within 120 steps; the state and the dissipation of the damping, the
+    mass damping and the captures agree with the numpy twin."""
+    from spinweb.core.fe import Model
+
+    n = 6
+    x = np.zeros((n + 1, 3))
+    x[:, 0] = 1.0 + 0.5 * np.arange(n + 1)
+    x[:, 2] = 0.05 * np.arange(n + 1)
+    model = Model(
+        x=x,
+        mass=np.linspace(1.0, 0.2, n + 1),
+        flag=np.array([TIED] + [FREE] * n, dtype=np.int8),
+        elements=np.array([[i, i + 1] for i in range(n)], dtype=np.int32),
+        rest_length=np.full(n, 0.49),
+        ea=np.full(n, 1e3),
+        hub_inertia=5.0,
+        hub_radius=1.0,
+        corners=np.array([n]),
+        chains=[np.arange(n + 1)],
+        chain_arm=np.array([0]),
+        chain_root_angle=np.array([0.0]),
+        arm_material=3.0,
+        n_arms=1,
+    )
+    v = np.zeros((n + 1, 3))
+    v[1:, 0] = -np.linspace(3.0, 1.0, n)  # [m/s] inward
+    v[:, 1] = 0.4 * x[:, 0]
+    p = FEParams.from_dict(
+        {
+            "system": paper_system(hub_radius=1.0, web_side=8.0),
+            "control": {"law": "droop", "torque_max": 2.0, "omega_max": 1.0},
+            "simulation": {"t_end": 1.0, "samples": 11, "omega_0": 0.4},
+            "deployment": "arms",
+            "damping": 0.1,
+            "mass_damping": 0.5,
+            "contact_friction": None,
+        }
+    )
+    beta = 2.0 * 0.1 / model.omega_max()
+    (x1, v1, h1, f1), (x2, v2, h2, f2) = _kernel_and_numpy(model, model.x, v, p, beta, 120)
+    assert h1[K.H_CAPTURES] == h2[K.H_CAPTURES] == 2
+    assert np.abs(x1 - x2).max() < 1e-12 and np.abs(v1 - v2).max() < 1e-12
+    assert (f1 == f2).all()
+    for k in ACCUMULATORS:
+        assert h1[k] == pytest.approx(h2[k], rel=1e-12, abs=1e-15), k
+    assert min(h1[K.H_DISS_DAMPING], h1[K.H_DISS_MASS], h1[K.H_DISS_CAPTURE]) > 0.1
 
 
 def test_result_dict_csv_progress():
@@ -228,8 +335,10 @@ def test_cancel_keeps_series_so_far():
 
 
 def test_instability_stops_with_a_clear_message():
-    r = run(params(cfl=3.0, simulation={"t_end": 0.5, "samples": 51}))
+    r = run(params(cfl=3.0, simulation={"t_end": 2.0, "samples": 201}))
     assert r.status == "failed"
     assert "instability" in r.message
-    assert 1 <= r.series["t"].size < 51
+    assert 1 <= r.series["t"].size < 201
     assert any("cfl" in w for w in r.warnings)
+    # the energy balance saw it coming, and says when it passed the threshold
+    assert any(w.startswith("numerical error: the energy balance") for w in r.warnings)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from fe_cases import paper_system, uncontrolled_arms
+from fe_cases import UNDAMPED, paper_system, uncontrolled_arms
 
 from spinweb.core.fe import FREE, TIED, FEParams, Model, build_model, run
 
@@ -32,6 +32,7 @@ def test_spinning_chain_root_tension_closed_form():
         "deployment": "arms",
         "initial_state": "deployed",
         "damping": 0.3,  # settles the axial vibration that the rest-length start excites
+        "arm_elements": 40,  # (with 80 the fundamental is damped less and settles later)
         "snapshots": 0,
     }
     r = run(p)
@@ -102,6 +103,7 @@ def test_axial_vibration_period_of_cable_with_end_mass():
         "deployment": "arms",
         "snapshots": 0,
         "cfl": 0.5,
+        **UNDAMPED,  # the closed form is the undamped mode
     }
     r = run(p, model=model, velocity=_rigid(x, spin))
     assert r.status == "succeeded"
@@ -114,11 +116,15 @@ def test_axial_vibration_period_of_cable_with_end_mass():
 
 
 def test_angular_momentum_conserved_with_contact_events():
-    """M = 0, undamped, arms coil off, the hub reverses, arms wind back (coil-back)."""
-    r = run(uncontrolled_arms())
+    """M = 0, undamped, sticking contact: arms coil off, the hub reverses, arms wind back
+    (coil-back). L is kept to rounding through every capture and release, and the result's
+    momentum_balance says so."""
+    r = run(uncontrolled_arms(**UNDAMPED))
     L = r.series["angular_momentum"]
     assert r.summary["captures"] > 0 and r.summary["releases"] > 0
     assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])
+    assert r.summary["momentum_balance_max"] <= 1e-9
+    assert r.summary["impulse_torque"] == 0.0
 
 
 def test_angular_momentum_conserved_web_one_step():
@@ -127,11 +133,13 @@ def test_angular_momentum_conserved_web_one_step():
         "control": {"law": "none"},
         "simulation": {"t_end": 8.0, "samples": 81, "omega_0": math.pi / 10},
         "snapshots": 0,
+        **UNDAMPED,
     }
     r = run(p)
     L = r.series["angular_momentum"]
     assert r.summary["releases"] > 0
     assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])
+    assert r.summary["momentum_balance_max"] <= 1e-9
 
 
 def _relaxed_deployed(p_relax, seconds=10.0):
@@ -154,11 +162,14 @@ def _relaxed_deployed(p_relax, seconds=10.0):
 
 
 def test_energy_of_spinning_deployed_web_without_damping():
+    """Undamped, no contact event, every cable taut: the scheme's energy is conserved and the
+    energy balance of the result is rounding (nothing dissipated, no torque)."""
     base = {
         "system": paper_system(),
         "simulation": {"t_end": 100.0, "samples": 201, "omega_0": 0.1},
         "initial_state": "deployed",
         "snapshots": 0,
+        **UNDAMPED,
     }
     model, w = _relaxed_deployed(base)
     r = run(
@@ -171,6 +182,10 @@ def test_energy_of_spinning_deployed_web_without_damping():
     E = s["kinetic_energy"] + s["strain_energy"]
     assert np.abs(E - E[0]).max() < 0.005 * E[0]
     assert s["taut_fraction"].min() > 0.99
+    assert np.all(s["energy_dissipated"] == 0.0)
+    assert r.summary["energy_balance_max"] < 1e-8
+    assert r.summary["momentum_balance_max"] < 1e-12
+    assert r.warnings == []
 
 
 def test_second_order_in_the_time_step():
@@ -193,6 +208,7 @@ def test_second_order_in_the_time_step():
         "simulation": {"t_end": 0.02, "samples": 3, "omega_0": spin},
         "deployment": "arms",
         "snapshots": 0,
+        **UNDAMPED,  # the order of the undamped scheme
     }
     out = {}
     for cfl in (0.8, 0.4, 0.2, 0.05):

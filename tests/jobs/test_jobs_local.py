@@ -206,6 +206,51 @@ def test_runner_runs_fe_and_sizing_to_results(local):
     assert local.job(fe_id)["attempts"] == 1
 
 
+def test_one_request_gives_one_run_through_rest_cli_and_python(local, tmp_path, capsys):
+    """One source of FE defaults: the shortest request (system, control, a short t_end)
+    through the REST job, ``spinweb fe`` and ``fe.run()`` is validated into the same params,
+    every optional field from ``params.defaults`` (the recommended model: damped, Coulomb
+    friction), and gives the same run, bit for bit."""
+    import json
+
+    from spinweb.cli import main
+    from spinweb.core import fe
+    from spinweb.core.fe.params import defaults
+
+    req = {
+        "system": fe_params()["system"],
+        "control": {"law": "droop", "torque_max": 5.0, "omega_max": 2.0},
+        "simulation": {"t_end": 3.0, "samples": 31},
+    }
+    expected = fe.FEParams.from_dict(req).as_dict()
+    D = defaults("one_step")
+    for key in ("damping", "mass_damping", "contact_friction", "cfl", "mesh_width", "fold"):
+        assert expected[key] == D[key], key
+    assert (expected["damping"], expected["contact_friction"]) == (0.05, 0.3)
+
+    py = fe.run(req).to_dict(snapshots=False)
+
+    f, out = tmp_path / "req.json", tmp_path / "out.json"
+    f.write_text(json.dumps(req))
+    assert main(["fe", str(f), "-o", str(out)]) == 0
+    cli = json.loads(out.read_text())
+
+    jid = local.submit("fe", req)
+    assert local.job(jid)["params"] == req  # stored as sent: the defaults are filled once, in core
+    assert local.runner.run(jid) == "succeeded"
+    rest = local.client.get(f"/api/v1/jobs/{jid}/result").json()
+
+    for res in (py, cli, rest):
+        assert res["status"] == "succeeded"
+        assert res["inputs"] == json.loads(json.dumps(expected))
+        for key in ("omega_hub", "arm_length", "energy_balance", "momentum_balance"):
+            assert res[key] == py[key], key
+        assert res["summary"]["energy_dissipated_final"] == py["summary"]["energy_dissipated_final"]
+        assert res["warnings"] == py["warnings"]
+    err = capsys.readouterr().err
+    assert all(f"warning: {w}" in err for w in py["warnings"])  # the CLI prints them
+
+
 def test_cancelled_queued_job_never_starts(local):
     jid = local.submit("fe", fe_params())
     r = local.client.post(f"/api/v1/jobs/{jid}/cancel")

@@ -44,6 +44,8 @@ STATISTICS = (
     "taut_fraction_final",
     "alpha_final",
     "nodes_wound_back",
+    "energy_balance_max",
+    "momentum_balance_max",
 )
 FLAGS = ("deployed", "hub_reversed")  # share of members for which the summary flag is true
 SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached_nodes")

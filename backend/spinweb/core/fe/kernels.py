@@ -31,6 +31,11 @@ velocities at half steps ``v^{n-1/2}``):
    surface and keeps its angular momentum about the axis, the hub absorbs the rest at the
    next step (perfectly inelastic); with friction it slides from there. A sliding node is
    turned about the axis by its tangential impulse (``x x v`` exact), moves freely in z.
+5. **Bookkeeping.** The energy each mechanism dissipates (cable damping, mass damping,
+   friction, captures and merges with the rigid body) and the torque's impulse ``sum M dt``
+   are accumulated in ``hub`` as scalar sums inside the loops above, paired with the
+   velocities as the scheme's energy is, so that ``K + U + D - E0 - W`` is the scheme's own
+   error (docs/fe.md, "Numerical error").
 """
 
 from __future__ import annotations
@@ -55,9 +60,22 @@ H_CAPTURES = 8  # count of nodes that stuck to the hub
 H_RELEASES = 9  # count of nodes that lifted off
 H_OMEGA0 = 10  # hub rate at t = 0 [rad/s] (the spin_up ramp starts there)
 H_ARM_LENGTH = 11  # mean arm length L last measured by the solver [m] (laws scheduled on L)
-H_SIZE = 12
+# energy dissipated by the model's mechanisms, accumulated step by step [J] (docs/fe.md,
+# "Numerical error"), and the torque's impulse for the angular-momentum balance
+H_DISS_DAMPING = 12  # stiffness-proportional damping of the cables
+H_DISS_MASS = 13  # mass damping of the free nodes' relative motion
+H_DISS_FRICTION = 14  # Coulomb friction heat of sliding nodes
+H_DISS_CAPTURE = 15  # perfectly inelastic captures onto the hub and merges with its body
+H_MASS_PENDING = 16  # the mass damping's last-step term, booked at the next step [J]
+H_IMPULSE = 17  # sum M dt [N m s]
+H_IMPULSE_ABS = 18  # sum |M| dt [N m s]
+H_FRICTION_PENDING = 19  # the friction's last-step term, booked at the next step [J]
+H_SIZE = 20
 
 LIFT_OFF_NOISE = 1e-8  # [N] least outward pull that lifts a node off (rounding of cables at rest)
+# relative rate difference below which an attached node counts as already on the rigid body
+# (its merge energy, ~ I w^2 1e-20, is left out, and the division with it)
+MERGE_TOL = 1e-10
 
 # diagnostics output
 D_KINETIC = 0
@@ -75,15 +93,24 @@ FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
-def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
-    """Add the truss forces (Eq. 30, with stiffness-proportional damping ``beta``) to ``force``.
+def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
+    """Add the truss forces (Eq. 30, with stiffness-proportional damping ``beta``) to ``force``;
+    return the energy the damping dissipates in this step [J].
 
     ``f = k (1 - l0 / l)`` per unit chord vector for ``l > l0``; equal and opposite on the two
     nodes, along the chord. With ``use_ez`` the chord's z gets the element's offset ``ez``
     (held groups, :meth:`Model.grouped`).
+
+    The dissipation is booked so that it balances the scheme's own energy (the one
+    :func:`diagnostics_jit` reports): with the damping part ``fd`` of the force per unit chord
+    (``f`` minus the elastic part, so the no-compression clamp is counted), the step at ``x^n``
+    dissipates ``dt/2 (fd^n d^n + fd^{n-1} d^{n-1}) . (v_b - v_a)^{n-1/2}`` with the chord one
+    step back ``d^{n-1} = d^n - dt (v_b - v_a)``. ``fdprev`` (E,) holds each element's ``fd``
+    of the last step (0 when slack or undamped) and is updated here.
     """
     E = elem.shape[0]
     damped = beta > 0.0
+    diss = 0.0
     for e in range(E):
         a = elem[e, 0]
         b = elem[e, 1]
@@ -98,10 +125,15 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
             il = 1.0 / math.sqrt(l2)
             f = max(kel[e] * (1.0 - L0 * il), 0.0)
             if damped:
-                rate = (
-                    dx * (v[b, 0] - v[a, 0]) + dy * (v[b, 1] - v[a, 1]) + dz * (v[b, 2] - v[a, 2])
-                ) * il
-                f = max(f + beta * kel[e] * rate * il, 0.0)
+                ux = v[b, 0] - v[a, 0]
+                uy = v[b, 1] - v[a, 1]
+                uz = v[b, 2] - v[a, 2]
+                du = dx * ux + dy * uy + dz * uz
+                fe = f
+                f = max(f + beta * kel[e] * du * il * il, 0.0)
+                fd = f - fe
+                diss += fd * du + fdprev[e] * (du - dt * (ux * ux + uy * uy + uz * uz))
+                fdprev[e] = fd
             fx = f * dx
             fy = f * dy
             fz = f * dz
@@ -111,6 +143,16 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
             force[b, 0] -= fx
             force[b, 1] -= fy
             force[b, 2] -= fz
+        elif damped:
+            p = fdprev[e]
+            if p != 0.0:  # went slack: last step's damping force still pairs with v^{n-1/2}
+                ux = v[b, 0] - v[a, 0]
+                uy = v[b, 1] - v[a, 1]
+                uz = v[b, 2] - v[a, 2]
+                du = dx * ux + dy * uy + dz * uz
+                diss += p * (du - dt * (ux * ux + uy * uy + uz * uz))
+                fdprev[e] = 0.0
+    return 0.5 * dt * diss
 
 
 @njit(nogil=True, cache=True)
@@ -137,6 +179,8 @@ def advance_jit(
     cmass,
     mu,
     t0,
+    fdprev,
+    fric,
 ):
     """Advance ``nsteps`` central-difference steps from time ``t0`` (in place).
 
@@ -144,6 +188,10 @@ def advance_jit(
     the velocities one step before the last; ``force`` (P, 3) must be zero on entry and is
     zero on exit. ``mu`` is the Coulomb friction coefficient of re-captured nodes (``inf``:
     they stick, the paper's kinematic contact; the flags 3 and 4 need a finite ``mu``).
+    ``fdprev`` (E,) is the cables' damping state of :func:`cable_forces_jit` (zeros at the
+    start), ``fric`` (P, 2) scratch for the friction force on sliding nodes (zeros). The
+    energy each mechanism dissipates and the torque's impulse are added to the ``H_DISS_*``
+    and ``H_IMPULSE*`` entries of ``hub`` (docs/fe.md, "Numerical error").
     Returns the number of steps done (fewer when the hub rate turns non-finite).
     """
     P = x.shape[0]
@@ -161,6 +209,14 @@ def advance_jit(
     releases = hub[H_RELEASES]
     torque = hub[H_TORQUE]
     switched = hub[H_SWITCHED]
+    d_damp = hub[H_DISS_DAMPING]
+    d_mass = hub[H_DISS_MASS]
+    d_fric = hub[H_DISS_FRICTION]
+    d_cap = hub[H_DISS_CAPTURE]
+    pending = hub[H_MASS_PENDING]
+    pending_f = hub[H_FRICTION_PENDING]
+    impulse = hub[H_IMPULSE]
+    impulse_abs = hub[H_IMPULSE_ABS]
     damp_free = cmass > 0.0
     friction = mu < math.inf
     omp = hub[H_OMEGA_PREV]
@@ -169,14 +225,19 @@ def advance_jit(
     for step in range(nsteps):
         t = t0 + step * dt
         # 1. cable forces
-        cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force)
+        d_damp += cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt)
         # 2. lift-off and the rigid body's sums
         I_att = 0.0
         L_att = 0.0
         tau = 0.0
         I_free = 0.0
         L_free = 0.0
+        merge_B = 0.0
         om2 = om * om
+        # the rate about the axis of a node that moved with the body through the last update
+        # (its chord velocity): members already on the body add nothing to the merge below
+        om_chord = math.sin(om * dt) / dt
+        join_tol = MERGE_TOL * abs(om_chord)  # rate difference of a member that is rounding
         for i in range(P):
             fl = flag[i]
             xi = x[i, 0]
@@ -213,21 +274,44 @@ def advance_jit(
                     if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
                         flag[i] = 4  # friction holds it: it sticks, the hub takes its momentum
                         fl = 4
+                        # the slip left is taken out inelastically: its axial velocity now,
+                        # its rate about the body's in the merge below
+                        d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
                     else:
-                        gt = -mu * normal * st / sn
+                        gn = mu * normal
+                        gt = -gn * st / sn
                         force[i, 0] -= gt * yi / r
                         force[i, 1] += gt * xi / r
-                        force[i, 2] -= mu * normal * sz / sn
+                        force[i, 2] -= gn * sz / sn
                         tau -= r * gt  # the reaction on the hub
+                        # heat, paired as the scheme's energy is: this step's and the last
+                        # step's friction force (booked there) with the slip at n - 1/2
+                        gz = -gn * sz / sn
+                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * v[i, 2])
+                        fric[i, 0] = gt
+                        fric[i, 1] = gz
                         continue
             if fl == 0:
                 if damp_free:
                     I_free += mass[i] * (xi * xi + yi * yi)
                     L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
                 continue
-            I_att += mass[i] * (xi * xi + yi * yi)
-            L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+            r2i = xi * xi + yi * yi
+            lzi = xi * v[i, 1] - yi * v[i, 0]
+            I_att += mass[i] * r2i
+            L_att += mass[i] * lzi
             tau += xi * force[i, 1] - yi * force[i, 0]
+            if fl != 2:  # (tied nodes move with the body for good)
+                dli = lzi - r2i * om_chord
+                if abs(dli) > join_tol * r2i:  # a node joining: its rate is not the body's
+                    merge_B += mass[i] * dli * dli / r2i
+        # the nodes that join the rigid body this step (captured at the last update, or held
+        # by friction now) merge with it inelastically: lost is the kinetic energy of the
+        # attached nodes' and the hub's rates about their common rate, sum I_k (w_k - w_c)^2 / 2,
+        # from the sums about the body's rate (its members add nothing; tied nodes left out)
+        if merge_B > 0.0:
+            dL = L_att - I_att * om_chord
+            d_cap += 0.5 * (merge_B - dL * dL / (J + I_att))
         # 3. hub rate at the next half step
         rhs = J * om + L_att + dt * tau
         if prescribed:
@@ -254,6 +338,8 @@ def advance_jit(
         wm = 0.5 * (om + w)
         work += torque * wm * dt
         work_abs += abs(torque * wm) * dt
+        impulse += torque * dt
+        impulse_abs += abs(torque) * dt
         if not math.isfinite(w):
             om = w
             break
@@ -270,13 +356,23 @@ def advance_jit(
                 vprev[i, 0] = v[i, 0]
                 vprev[i, 1] = v[i, 1]
                 vprev[i, 2] = v[i, 2]
+        d_fric += pending_f
+        pending_f = 0.0
+        s_old = 0.0  # sum m (v - Omega e_z x x) . v, the velocity before ...
+        s_new = 0.0  # ... and after the update (mass damping's dissipation)
         for i in range(P):
             if flag[i] == 0:
                 im = dt * inv_mass[i]
                 if damp_free:
-                    v[i, 0] += force[i, 0] * im - cd * (v[i, 0] + om_free * x[i, 1])
-                    v[i, 1] += force[i, 1] * im - cd * (v[i, 1] - om_free * x[i, 0])
-                    v[i, 2] += force[i, 2] * im - cd * v[i, 2]
+                    rx = v[i, 0] + om_free * x[i, 1]
+                    ry = v[i, 1] - om_free * x[i, 0]
+                    rz = v[i, 2]
+                    mi = mass[i]
+                    s_old += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
+                    v[i, 0] += force[i, 0] * im - cd * rx
+                    v[i, 1] += force[i, 1] * im - cd * ry
+                    v[i, 2] += force[i, 2] * im - cd * rz
+                    s_new += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
                 else:
                     v[i, 0] += force[i, 0] * im
                     v[i, 1] += force[i, 1] * im
@@ -289,6 +385,10 @@ def advance_jit(
                     # coil-back: stick to the surface, keep the angular momentum about z
                     lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
                     r = math.sqrt(r2)
+                    mi = mass[i]
+                    # lost: the radial velocity, the tangential speed lz/r -> lz/r_h, and
+                    # (sticking) the axial velocity and the merge with the body at rate w
+                    loss = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] - lz * lz / rh2
                     if r > 0.0:
                         sc = r_h / r
                         x[i, 0] *= sc
@@ -300,7 +400,9 @@ def advance_jit(
                     v[i, 1] = wn * x[i, 0]
                     if friction:
                         flag[i] = 3  # slides on the surface, keeps its axial velocity
+                        d_cap += 0.5 * mi * loss
                     else:
+                        d_cap += 0.5 * mi * (loss + v[i, 2] * v[i, 2])  # (merges next step)
                         v[i, 2] = 0.0
                         flag[i] = 1
                     captures += 1.0
@@ -322,10 +424,18 @@ def advance_jit(
                 x[i, 0] = xn
                 x[i, 1] = yn
                 x[i, 2] += dt * v[i, 2]
+                if fric[i, 0] != 0.0 or fric[i, 1] != 0.0:  # this step's friction force ...
+                    rs = math.sqrt(r2)
+                    pending_f -= (
+                        0.5 * dt * (fric[i, 0] * (lz / rs - rs * w) + fric[i, 1] * v[i, 2])
+                    )  # ... with the slip it leaves, booked at the next step
+                    fric[i, 0] = 0.0
+                    fric[i, 1] = 0.0
                 # slip reversed within the step (the friction, with the hub's recoil, took it
                 # out): the node sticks; the body takes its momentum at the next step
                 if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
                     flag[i] = 4
+                    d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]  # (merges at the next step)
             else:
                 if flag[i] == 4:
                     # sticking by friction: slips at the next step if it needs more than mu N
@@ -352,6 +462,11 @@ def advance_jit(
             force[i, 0] = 0.0
             force[i, 1] = 0.0
             force[i, 2] = 0.0
+        if damp_free:
+            # the step's dissipation pairs this step's force with v^{n-1/2} and the last
+            # step's force with it too (the scheme's energy, as for the cables)
+            d_mass += 0.5 * cmass * dt * (s_old + pending)
+            pending = s_new
         theta += dth
         hub[H_OMEGA_PREV] = om
         omp = om
@@ -364,6 +479,14 @@ def advance_jit(
     hub[H_TORQUE] = torque
     hub[H_CAPTURES] = captures
     hub[H_RELEASES] = releases
+    hub[H_DISS_DAMPING] = d_damp
+    hub[H_DISS_MASS] = d_mass
+    hub[H_DISS_FRICTION] = d_fric
+    hub[H_DISS_CAPTURE] = d_cap
+    hub[H_MASS_PENDING] = pending
+    hub[H_FRICTION_PENDING] = pending_f
+    hub[H_IMPULSE] = impulse
+    hub[H_IMPULSE_ABS] = impulse_abs
     return done
 
 

@@ -29,11 +29,19 @@ DEFAULT_SAMPLES = 1001
 MAX_SAMPLES = 100_001
 MAX_T_END = 1.0e5  # [s]; the job queue bounds the cost with estimate()
 MAX_CELLS = 400  # most grid cells along a side (S / w)
-DEFAULT_ARM_ELEMENTS = 40  # elements per arm of the arms-only model (design.md §4: 40-80)
+# elements per arm of the arms-only model: the arm lifts off node by node, so its length
+# lags by up to one element (1/80 of H = 1.25 %), within the 2 % agreement with the
+# analytical model in the point-mass limit (docs/fe.md, "Comparison with the analytical model")
+DEFAULT_ARM_ELEMENTS = 80
 MAX_ARM_ELEMENTS = 2000
 MAX_CFL = 4.0  # > 1 is unstable; allowed only to exercise the instability check
 MAX_MASS_DAMPING = 10.0  # [1/s]; explicit damping needs c dt << 1 (dt ~ 1e-4 s here)
 MAX_CONTACT_FRICTION = 100.0  # beyond this a Coulomb contact is indistinguishable from sticking
+# The recommended physical model (docs/fe.md, "Defaults: the recommended physical model"):
+DEFAULT_DAMPING = 0.05  # stiffness-proportional, fraction of critical at the top frequency
+DEFAULT_MASS_DAMPING = 0.02  # [1/s] the web's slow motion (5 % of critical at 0.2 rad/s)
+DEFAULT_MASS_DAMPING_ARMS = 0.0  # it would damp the arms' own deployment (radial) motion
+DEFAULT_CONTACT_FRICTION = 0.3  # Coulomb, fibre on metal; 0.1-1 give the same deployment
 
 _TOP_KEYS = {
     "system",
@@ -62,18 +70,25 @@ _CABLE_KEYS = {"youngs_modulus", "density"}
 def defaults(deployment: str = "one_step") -> dict[str, Any]:
     """The value of each optional FE field when a request leaves it out, for ``deployment``.
 
-    The one source of the FE defaults: :meth:`FEParams.from_dict` fills them from here, and
-    the REST API, the CLI and the page show them from here. ``contact_friction`` ``None`` is
-    the sticking contact.
+    The one source of the FE defaults: :meth:`FEParams.from_dict` fills them from here (the
+    REST job, the CLI and :func:`spinweb.core.fe.run` all go through it), and the page shows
+    them from here. They are the recommended physical model (docs/fe.md): cable damping
+    ``damping`` 0.05, Coulomb friction ``contact_friction`` 0.3 at the hub, and for the web
+    (``one_step``, ``two_step``) the slow motion damped with ``mass_damping`` 0.02 1/s; the
+    arms-only model has no mass damping, which would damp the arms' radial motion itself.
+    ``contact_friction`` ``None`` is the paper's sticking contact; ``damping`` 0,
+    ``mass_damping`` 0 and ``contact_friction`` ``None`` the undamped, frictionless model.
     """
+    if deployment not in DEPLOYMENTS:
+        raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
     return {
         "simulation": {"t_end": 300.0, "samples": DEFAULT_SAMPLES},
         "deployment": "one_step",
         "mesh_width": DEFAULT_MESH_WIDTH,
         "cable": {"youngs_modulus": DEFAULT_YOUNGS_MODULUS, "density": DEFAULT_DENSITY},
-        "damping": 0.0,
-        "mass_damping": 0.0,
-        "contact_friction": None,
+        "damping": DEFAULT_DAMPING,
+        "mass_damping": DEFAULT_MASS_DAMPING_ARMS if deployment == "arms" else DEFAULT_MASS_DAMPING,
+        "contact_friction": DEFAULT_CONTACT_FRICTION,
         "cfl": DEFAULT_CFL,
         "snapshots": DEFAULT_SNAPSHOTS,
         "arm_elements": DEFAULT_ARM_ELEMENTS,
@@ -120,6 +135,8 @@ def _build(cls: type, prefix: str, data: Mapping[str, Any]) -> Any:
 class FEParams:
     """Validated inputs of an FE run (SI units).
 
+    Build it with :meth:`from_dict`, which fills the optional fields from :func:`defaults`.
+
     Attributes
     ----------
     system, control
@@ -143,18 +160,19 @@ class FEParams:
         Cable material [Pa], [kg/m^3]; the cross-section follows from ``web_mass``.
     damping : float
         Stiffness-proportional damping as a fraction of critical at the mesh's top
-        frequency (0 = undamped, the default).
+        frequency (0 = undamped; default 0.05).
     mass_damping : float
         Rate ``c`` [1/s] of the mass-proportional damping of the free nodes' velocity
         relative to their own rigid rotation (``-c m (v - Omega e_z x r)``, ``Omega`` the
         free nodes' mean rate ``L / I``): damps the web's slow out-of-plane and in-plane
         motion, which stiffness-proportional damping does not reach, without any torque
-        about the axis (0 = none, the default; docs/fe.md, "Damping").
+        about the axis (0 = none; default 0.02 1/s for the web, 0 for ``arms``; docs/fe.md,
+        "Damping").
     contact_friction : float or None
         Coulomb friction coefficient ``mu`` between the hub and a node it re-captures (one
         that had lifted off, or reaches the hub free): such a node presses on the hub with
         the physical normal force and slips when the cables need more than ``mu`` times it.
-        ``None`` (the default) keeps the paper's kinematic contact: a captured node sticks
+        Default 0.3; ``None`` is the paper's kinematic contact: a captured node sticks
         (docs/fe.md, "Contact"). The fold's coil is held as before either way.
     cfl : float
         Safety factor on the CFL-stable time step.
@@ -175,27 +193,29 @@ class FEParams:
         rigidly: a verification state, not a deployment.
     """
 
+    # no field defaults here: from_dict fills every optional field from defaults(), the one
+    # source (a second set of defaults on the dataclass could disagree with it)
     system: System
     control: Control
     t_end: float
     omega_0: float
-    samples: int = DEFAULT_SAMPLES
-    deployment: str = "one_step"
-    release_time: float | None = None
-    release_control: Control | None = None
-    mesh_width: float = DEFAULT_MESH_WIDTH
-    youngs_modulus: float = DEFAULT_YOUNGS_MODULUS
-    density: float = DEFAULT_DENSITY
-    damping: float = 0.0
-    mass_damping: float = 0.0
-    contact_friction: float | None = None
-    cfl: float = DEFAULT_CFL
-    snapshots: int = DEFAULT_SNAPSHOTS
-    arm_elements: int = DEFAULT_ARM_ELEMENTS
-    hold_factor: float = 1.0
-    coil_prestrain: float = 0.0
-    initial_state: str = "folded"
-    fold: str = "accordion"
+    samples: int
+    deployment: str
+    release_time: float | None
+    release_control: Control | None
+    mesh_width: float
+    youngs_modulus: float
+    density: float
+    damping: float
+    mass_damping: float
+    contact_friction: float | None
+    cfl: float
+    snapshots: int
+    arm_elements: int
+    hold_factor: float
+    coil_prestrain: float
+    initial_state: str
+    fold: str
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @classmethod

@@ -37,9 +37,11 @@ def advance_numpy(
     cmass: float,
     mu: float,
     t0: float,
+    fdprev: np.ndarray,
 ) -> int:
     """Numpy twin of :func:`~spinweb.core.fe.kernels.advance_jit` (in place), with the
-    sticking contact only (``mu`` must be ``inf``)."""
+    sticking contact only (``mu`` must be ``inf``), including its energy and impulse
+    accounting (``H_DISS_*``, ``H_IMPULSE*``)."""
     if mu < math.inf:
         raise ValueError("the numpy reference models the sticking contact only (mu = inf)")
     a, b = elem[:, 0], elem[:, 1]
@@ -60,7 +62,13 @@ def advance_numpy(
             rate = np.einsum("ij,ij->i", d, dv)
             with np.errstate(divide="ignore", invalid="ignore"):
                 extra = beta * kel * rate / (ln * ln)
+            elastic = f.copy()
             f[taut] = np.maximum(f[taut] + extra[taut], 0.0)
+            # dissipation paired with the scheme's energy (kernels.cable_forces_jit)
+            fd = np.where(taut, f - elastic, 0.0)
+            back = rate - dt * np.einsum("ij,ij->i", dv, dv)  # d^{n-1} . dv
+            hub[K.H_DISS_DAMPING] += 0.5 * dt * float(np.sum(fd * rate + fdprev * back))
+            fdprev[:] = fd
         fv = f[:, None] * d
         force[:] = 0.0
         np.add.at(force, a, fv)
@@ -78,6 +86,18 @@ def advance_numpy(
         I_att = float(np.sum(mass[att] * (xa * xa + ya * ya)))
         L_att = float(np.sum(mass[att] * (xa * v[att, 1] - ya * v[att, 0])))
         tau = float(np.sum(xa * force[att, 1] - ya * force[att, 0]))
+        # merge of the nodes joining the rigid body (kernels.advance_jit): their rates about
+        # the body's, members already on it (chord velocity) and tied nodes adding nothing
+        om_chord = math.sin(om * dt) / dt
+        r2a = xa * xa + ya * ya
+        lza = xa * v[att, 1] - ya * v[att, 0]
+        dl_all = lza - r2a * om_chord
+        join = (flag[att] != 2) & (np.abs(dl_all) > K.MERGE_TOL * abs(om_chord) * r2a)
+        dli = dl_all[join]
+        merge_B = float(np.sum(mass[att][join] * dli * dli / r2a[join]))
+        if merge_B > 0.0:
+            dL = L_att - I_att * om_chord
+            hub[K.H_DISS_CAPTURE] += 0.5 * (merge_B - dL * dL / (J + I_att))
         rhs = J * om + L_att + dt * tau
         if prescribes_rate_jit(ctrl):
             w = float(prescribed_rate_jit(ctrl, t + 0.5 * dt, hub[K.H_OMEGA0])[0])
@@ -98,6 +118,8 @@ def advance_numpy(
         wm = 0.5 * (om + w)
         hub[K.H_WORK] += torque * wm * dt
         hub[K.H_WORK_ABS] += abs(torque * wm) * dt
+        hub[K.H_IMPULSE] += torque * dt
+        hub[K.H_IMPULSE_ABS] += abs(torque) * dt
         hub[K.H_TORQUE] = torque
         if step == nsteps - 1:
             vprev[:] = v
@@ -110,16 +132,26 @@ def advance_numpy(
         rel = v[fr_].copy()
         rel[:, 0] += om_free * yf
         rel[:, 1] -= om_free * xf
+        mrel = mass[fr_, None] * rel
+        s_old = float(np.sum(mrel * v[fr_]))
         v[fr_] += dt * force[fr_] * inv_mass[fr_, None] - cmass * dt * rel
+        if cmass > 0.0:
+            s_new = float(np.sum(mrel * v[fr_]))
+            hub[K.H_DISS_MASS] += 0.5 * cmass * dt * (s_old + hub[K.H_MASS_PENDING])
+            hub[K.H_MASS_PENDING] = s_new
         x[fr_] += dt * v[fr_]
         r2 = x[:, 0] ** 2 + x[:, 1] ** 2
         cap = fr_ & (r2 < rh2)
         if cap.any():
             lz = x[cap, 0] * v[cap, 1] - x[cap, 1] * v[cap, 0]
+            # lost now: radial and axial velocity, tangential lz/r -> lz/r_h (the merge with
+            # the body at the next step)
+            loss = np.sum(v[cap] ** 2, axis=1) - lz * lz / rh2
+            hub[K.H_DISS_CAPTURE] += 0.5 * float(np.sum(mass[cap] * loss))
+            wn = lz / rh2
             sc = r_h / np.sqrt(r2[cap])
             x[cap, 0] *= sc
             x[cap, 1] *= sc
-            wn = lz / rh2
             v[cap, 0] = -wn * x[cap, 1]
             v[cap, 1] = wn * x[cap, 0]
             v[cap, 2] = 0.0

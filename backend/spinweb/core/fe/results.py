@@ -26,6 +26,8 @@ SERIES_UNITS: dict[str, str] = {
     "kinetic_energy": "J",
     "strain_energy": "J",
     "energy_dissipated": "J",
+    "energy_balance": "1",
+    "momentum_balance": "1",
     "taut_fraction": "1",
     "corner_radius": "m",
     "hub_angle": "rad",

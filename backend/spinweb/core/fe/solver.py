@@ -19,7 +19,7 @@ from ..control import Control
 from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
-from .params import FEParams
+from .params import FEParams, defaults
 from .results import SERIES_UNITS, FEResult, Snapshots
 
 Progress = Callable[[float, str], None]
@@ -29,6 +29,11 @@ CHUNK_STEPS = 4096  # most steps per compiled call (progress / cancel latency)
 SCHEDULED_CHECK = 0.05  # [s] the scheduled law's switch is checked at least this often
 ENERGY_BLOWUP = 1.5  # fail when K + U exceeds this times (initial energy + sum |M w| dt)
 DEPLOYED_FRACTION = 0.95
+# A result warns when its energy or angular-momentum balance (docs/fe.md, "Numerical error")
+# exceeds this share of its scale: 1 % is where the error starts to show in the numbers a
+# user reads (hub rate, arm length, taut fraction), well above the damped runs' 1e-3 and far
+# below the instability verdict's 50 % (ENERGY_BLOWUP).
+BALANCE_WARNING = 0.01
 NS_PER_ELEMENT_STEP = 6.5  # measured on the reference machine (docs/benchmarks.md, "FE")
 
 
@@ -117,6 +122,9 @@ class _State:
             else np.zeros(1)
         )
         self.tension = np.zeros(self.elem.shape[0])
+        # each cable's damping force of the last step (the kernel's dissipation accounting)
+        self.fdprev = np.zeros(self.elem.shape[0])
+        self.fric = np.zeros((self.x.shape[0], 2))  # friction force on sliding nodes (scratch)
 
     def diagnostics(self, hub: np.ndarray, dt: float) -> np.ndarray:
         """``diagnostics_jit`` of the current state (energies, L, taut count, ...); fills
@@ -154,6 +162,19 @@ class _State:
             self.ez,
             self.use_ez,
         )
+
+
+def dissipated(hub: np.ndarray) -> float:
+    """Energy the model's mechanisms have dissipated so far [J]: cable damping, mass damping,
+    friction heat and inelastic captures, as the kernel accumulates them (``hub`` state)."""
+    return float(
+        hub[K.H_DISS_DAMPING] + hub[K.H_DISS_MASS] + hub[K.H_DISS_FRICTION] + hub[K.H_DISS_CAPTURE]
+    )
+
+
+def _ratio(residual: float, scale: float) -> float:
+    """``residual / scale`` (0 while the scale is still 0: nothing has happened)."""
+    return float(residual / scale) if scale > 0.0 else 0.0
 
 
 def _wrap(a: float) -> float:
@@ -314,9 +335,10 @@ def run(
         return st.x, ve, st.flag
 
     E0 = math.nan
+    L0 = math.nan
 
     def sample(k: int) -> str | None:
-        nonlocal E0
+        nonlocal E0, L0
         d = st.diagnostics(hub, pl.dt)
         x, ve, flag = full_state()
         if not (np.isfinite(d).all() and np.isfinite(x).all()):
@@ -332,8 +354,11 @@ def run(
         if k == 0:
             M = M if control.law != "spin_up" else 0.0
         E = float(d[K.D_KINETIC] + d[K.D_STRAIN])
+        Lz = float(d[K.D_ANGMOM])
         if k == 0:
             E0 = E
+            L0 = Lz
+        D = dissipated(hub)
         S["t"][k] = t_grid[k]
         S["arm_length"][k] = L
         S["alpha"][k] = alpha
@@ -346,7 +371,11 @@ def run(
         S["angular_momentum"][k] = d[K.D_ANGMOM]
         S["kinetic_energy"][k] = d[K.D_KINETIC]
         S["strain_energy"][k] = d[K.D_STRAIN]
-        S["energy_dissipated"][k] = E0 + hub[K.H_WORK] - E
+        S["energy_dissipated"][k] = D
+        S["energy_balance"][k] = _ratio(E + D - E0 - hub[K.H_WORK], E0 + hub[K.H_WORK_ABS])
+        S["momentum_balance"][k] = _ratio(
+            Lz - L0 - hub[K.H_IMPULSE], abs(L0) + hub[K.H_IMPULSE_ABS]
+        )
         S["taut_fraction"][k] = d[K.D_TAUT] / max(d[K.D_COUNTED], 1.0)
         S["corner_radius"][k] = rc
         S["hub_angle"][k] = hub[K.H_THETA]
@@ -396,6 +425,8 @@ def run(
                     p.mass_damping,
                     p.friction_coefficient,
                     step * pl.dt,
+                    st.fdprev,
+                    st.fric,
                 )
                 kernel_time += time.perf_counter() - tk
                 step += int(done)
@@ -467,7 +498,10 @@ def run(
 def _half_step_start(st: _State, hub: np.ndarray, control: Control, dt: float, beta: float) -> None:
     """Shift the initial velocities to ``t = -dt/2`` (``v - dt/2 a``) so the start is second
     order; the hub rate too, with the rigid body's inertia and the torque at ``t = 0``."""
-    K.cable_forces_jit(st.x, st.v, st.elem, st.l0, st.kel, st.ez, st.use_ez, beta, st.force)
+    scratch = np.zeros_like(st.fdprev)  # the damping forces at t = 0 are not a step's
+    K.cable_forces_jit(
+        st.x, st.v, st.elem, st.l0, st.kel, st.ez, st.use_ez, beta, st.force, scratch, dt
+    )
     free = st.flag == FREE
     st.v[free] -= 0.5 * dt * st.force[free] * st.inv_mass[free, None]
     att = np.isin(st.flag, (CONTACT, TIED, GRIP))  # moving with the hub; SLIP keeps its own
@@ -550,6 +584,20 @@ def _summary(
         "angular_momentum_final": float(Lz[-1]) if t.size else None,
         "kinetic_energy_initial": float(s["kinetic_energy"][0]) if t.size else None,
         "energy_dissipated_final": float(s["energy_dissipated"][-1]) if t.size else None,
+        "energy_dissipated_damping": float(hub[K.H_DISS_DAMPING]),
+        "energy_dissipated_mass_damping": float(hub[K.H_DISS_MASS]),
+        "energy_dissipated_friction": float(hub[K.H_DISS_FRICTION]),
+        "energy_dissipated_capture": float(hub[K.H_DISS_CAPTURE]),
+        **_balance("energy_balance", t, s["energy_balance"]),
+        "energy_balance_scale": float(s["kinetic_energy"][0] + s["strain_energy"][0])
+        + float(hub[K.H_WORK_ABS])
+        if t.size
+        else None,
+        **_balance("momentum_balance", t, s["momentum_balance"]),
+        "momentum_balance_scale": abs(float(Lz[0])) + float(hub[K.H_IMPULSE_ABS])
+        if t.size
+        else None,
+        "impulse_torque": float(hub[K.H_IMPULSE]),
         "deployed": bool(
             t.size
             and p.deployment != "arms"
@@ -578,6 +626,15 @@ def _summary(
     return summary
 
 
+def _balance(name: str, t: np.ndarray, b: np.ndarray) -> dict[str, Any]:
+    """``NAME_max`` (the largest ``|b|``, signed) and ``t_NAME_max`` of a balance series."""
+    ok = np.isfinite(b)
+    if not ok.any():
+        return {f"{name}_max": None, f"t_{name}_max": None}
+    i = int(np.argmax(np.where(ok, np.abs(b), -1.0)))
+    return {f"{name}_max": float(abs(b[i])), f"t_{name}_max": float(t[i])}
+
+
 def _wound_back(t: np.ndarray, deployed: np.ndarray, attached: np.ndarray) -> dict[str, Any]:
     """Nodes the hub winds back onto itself after the arms first reach ``DEPLOYED_FRACTION``:
     the largest rise of ``attached_nodes`` over its least value since that time, and when."""
@@ -596,14 +653,7 @@ def _warnings(
     out: list[str] = []
     if summary["hub_reversed"]:
         out.append(f"hub reversal: omega_h changes sign at t = {summary['t_hub_reversal']:.4g} s")
-    E0 = float(s["kinetic_energy"][0] + s["strain_energy"][0]) if s["t"].size else 0.0
-    diss = s["energy_dissipated"]
-    if diss.size and E0 > 0.0 and np.nanmin(diss) < -1e-3 * (E0 + summary["energy_hub"]):
-        out.append(
-            f"energy grew by {-np.nanmin(diss):.4g} J beyond the torque work "
-            f"({-np.nanmin(diss) / E0:.2%} of the initial energy): consider a smaller cfl or "
-            "some damping"
-        )
+    out.extend(_balance_warnings(pl, s, summary))
     ring = 8 * int(summary["tie_ring"] or 1)
     if pl.params.deployment != "arms" and summary["nodes_wound_back"] > ring:
         out.append(
@@ -616,5 +666,50 @@ def _warnings(
             "not deployed: at t_end the corners are at "
             f"{summary['corner_radius_final']:.4g} m of {summary['corner_radius_deployed']:.4g} m "
             f"and {summary['taut_fraction_final']:.1%} of the cables are taut"
+        )
+    return out
+
+
+def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any]) -> list[str]:
+    """Warnings for an energy or angular-momentum balance beyond ``BALANCE_WARNING``."""
+    out: list[str] = []
+    t = s["t"]
+    eb = s["energy_balance"]
+    over = np.flatnonzero(np.abs(np.nan_to_num(eb)) > BALANCE_WARNING)
+    if over.size:
+        i = int(np.argmax(np.abs(np.nan_to_num(eb))))
+        gain = eb[i] > 0.0
+        scale = float(s["kinetic_energy"][0] + s["strain_energy"][0] + s["energy_hub"][i])
+        text = (
+            f"numerical error: the energy balance (K + U + D - E0 - W) exceeds "
+            f"{BALANCE_WARNING:.0%} of its scale (initial energy + integral of |M w| dt) from "
+            f"t = {t[over[0]]:.4g} s, up to {eb[i]:+.2%} of {scale:.4g} J at t = {t[i]:.4g} s"
+        )
+        if gain and pl.params.damping == 0.0:
+            text += (
+                ": the undamped cables chatter between slack and taut (at the light tip "
+                "nodes and where the web goes slack) and the explicit scheme gains energy at "
+                f"the switches; set damping to {defaults(pl.params.deployment)['damping']:g}, "
+                "the default (0.01 is not enough once arms swing slack; docs/fe.md, "
+                '"Numerical error")'
+            )
+        elif gain:
+            text += ": the scheme gains energy; try a smaller cfl or more damping"
+        else:
+            text += (
+                ": the scheme loses energy beyond the modelled dissipation, at the cables' "
+                "switches between slack and taut (first order in the time step: a smaller cfl "
+                "reduces it, 0.4 by about 3x)"
+            )
+        out.append(text)
+    mb = s["momentum_balance"]
+    overm = np.flatnonzero(np.abs(np.nan_to_num(mb)) > BALANCE_WARNING)
+    if overm.size:
+        i = int(np.argmax(np.abs(np.nan_to_num(mb))))
+        out.append(
+            f"numerical error: the angular momentum balance (L - L0 - integral of M dt) "
+            f"exceeds {BALANCE_WARNING:.0%} of its scale (|L0| + integral of |M| dt) from "
+            f"t = {t[overm[0]]:.4g} s, up to {mb[i]:+.2%} at t = {t[i]:.4g} s (the scheme keeps "
+            "L exactly: a non-finite state or a defect)"
         )
     return out
