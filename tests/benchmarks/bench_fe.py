@@ -4,10 +4,12 @@ The paper's one-step case (w = 2.5 m, 200 s simulated, E = 180 GPa, no stiffness
 scaling) on one core: wall time, nanoseconds per element per step, peak memory, and the
 same step in plain numpy (:mod:`spinweb.core.fe.reference`) timed in the same run.
 
-Paired in the same run, the cost of the physical model: the undamped, frictionless, sticking
-model (damping 0, mass_damping 0, contact_friction null) against the defaults (damping 0.05,
-mass_damping 0.02 1/s, contact_friction 0.3), the same case and time, alternately, twice each;
-their ns per element-step and the ratio, with the machine's load average before and after.
+Paired in the same run, the cost of the physical model: the step from the same states of the
+default run (folded, arms out, slack web, deployed) with the undamped, frictionless, sticking
+model (damping 0, mass_damping 0, contact_friction null), the example's (damping 0.05) and the
+defaults (damping 0.05, mass_damping 0.02 1/s, contact_friction 0.3), interleaved and repeated,
+the least time of each; the ratios, with the machine's load average before and after. Then
+the shortest request of the case (the defaults) as a whole run.
 
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
@@ -48,7 +50,12 @@ def case(t_end: float, mesh_width: float = 2.5) -> dict:
     return p
 
 
-BARE = {"damping": 0.0, "mass_damping": 0.0, "contact_friction": None}
+BARE = {"damping": 0.0, "mass_damping": 0.0, "contact_friction": None}  # undamped, sticking
+EXAMPLE = {"damping": 0.05, "mass_damping": 0.0, "contact_friction": None}  # the example's model
+PHASES = {  # the default run's state at these times [s]: folded, arms out, slack, deployed
+    "full": (0.0, 30.0, 60.0, 200.0),
+    "quick": (0.0, 10.0),
+}
 
 
 def default_case(t_end: float) -> dict:
@@ -56,29 +63,60 @@ def default_case(t_end: float) -> dict:
     p = case(t_end)
     minimal = {k: p[k] for k in ("system", "control", "deployment", "mesh_width")}
     minimal["simulation"] = {"t_end": t_end, "samples": p["simulation"]["samples"]}
-    minimal["snapshots"] = p["snapshots"]
+    minimal["snapshots"] = 0
     return minimal
 
 
-def paired(t_end: float, repeats: int = 2) -> dict:
-    """Bare model vs defaults, alternately in the same process: kernel ns per element-step."""
-    variants = {"bare": {**default_case(t_end), **BARE}, "defaults": default_case(t_end)}
-    ns: dict[str, list[float]] = {k: [] for k in variants}
-    balance = {}
+def paired(times: tuple[float, ...], steps: int, repeats: int) -> dict:
+    """The step's cost under the three models from the same states, in the same process:
+    the default run's state at each of ``times``; from it ``steps`` kernel steps with the bare
+    model (undamped, sticking), the example's (damping 0.05, sticking) and the defaults
+    (damping 0.05, mass damping 0.02 1/s, friction 0.3), interleaved, ``repeats`` times; the
+    least ns per element-step of each (the one least disturbed on a shared machine)."""
+    base = default_case(max(times) or 1.0)
+    states = {}
+    for T in times:
+        if T == 0.0:
+            pl = solver.plan(base)
+            m = pl.model
+            states[T] = (m.x, initial_velocity(m, pl.params.omega_0), m.flag, pl.params.omega_0)
+        else:
+            fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
+            states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
+    variants = {"bare": BARE, "example": EXAMPLE, "defaults": {}}
+    plans = {k: solver.plan({**base, **v}) for k, v in variants.items()}
+    best: dict[str, dict[str, float]] = {k: {} for k in variants}
     load0 = os.getloadavg()
-    for _ in range(repeats):
-        for name, p in variants.items():
-            r = run(p)
-            ns[name].append(r.summary["ns_per_element_step"])
-            balance[name] = r.summary["energy_balance_max"]
+    for rep in range(repeats + 1):  # the first round compiles and warms up
+        for T, (x, v, flag, omega) in states.items():
+            for name, pl in plans.items():
+                p, m = pl.params, pl.model
+                st = solver._State(m, x, v, flag)
+                if p.contact_friction is None:
+                    st.flag[st.flag >= 3] = 1  # friction states as sticking contact (run())
+                hub = np.zeros(K.H_SIZE)
+                hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = hub[K.H_OMEGA0] = omega
+                hub[K.H_J] = m.hub_inertia
+                beta = 2.0 * p.damping / m.omega_max()
+                args = (*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt,
+                        steps, m.hub_radius, p.hold_factor, p.mass_damping,
+                        p.friction_coefficient, T, st.fdprev, st.fric)  # fmt: skip
+                t0 = time.perf_counter()
+                K.advance_jit(*args)
+                ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
+                if rep > 0:
+                    key = f"{T:g} s"
+                    best[name][key] = min(best[name].get(key, math.inf), ns)
     load1 = os.getloadavg()
-    best = {k: min(v) for k, v in ns.items()}
+    mean = {k: float(np.mean(list(v.values()))) for k, v in best.items()}
     return {
-        "t_end": t_end,
-        "ns_per_element_step": ns,
-        "best": best,
-        "defaults_over_bare": best["defaults"] / best["bare"],
-        "energy_balance_max": balance,
+        "steps": steps,
+        "repeats": repeats,
+        "ns_per_element_step": best,
+        "mean_over_states": mean,
+        "defaults_over_bare": mean["defaults"] / mean["bare"],
+        "defaults_over_example": mean["defaults"] / mean["example"],
+        "example_over_bare": mean["example"] / mean["bare"],
         "load_average_before": load0,
         "load_average_after": load1,
     }
@@ -156,7 +194,15 @@ def main() -> None:
     ns = r.summary["kernel_time"] / (steps * ne) * 1e9
 
     jit_step, np_step = time_numpy_step(p, 2000 if args.quick else 5000, 50 if args.quick else 200)
-    pair = paired(t_end)
+    pair = paired(PHASES["quick" if args.quick else "full"], 1000, 3 if args.quick else 9)
+    t0 = time.perf_counter()
+    rd = run(default_case(t_end))
+    default_run = {
+        "wall_s": time.perf_counter() - t0,
+        "ns_per_element_step": rd.summary["ns_per_element_step"],
+        "energy_balance_max": rd.summary["energy_balance_max"],
+        "taut_fraction_final": rd.summary["taut_fraction_final"],
+    }
 
     scaling = []
     for w in (5.0, 2.5, 1.25):
@@ -195,7 +241,8 @@ def main() -> None:
         "peak_python_alloc_MB": peak_py / 1e6,
         "peak_rss_MB": rss / 1e6,
         "scaling": scaling,
-        "paired_bare_vs_defaults": pair,
+        "paired_step_cost": pair,
+        "default_request_run": default_run,
         "summary": {
             k: r.summary[k]
             for k in ("omega_hub_min", "t_deployed", "corner_radius_final", "taut_fraction_final")

@@ -61,7 +61,9 @@ class FEResult:
         cancellation they hold the samples computed so far.
     summary : dict
         ``t_deployed``, ``omega_hub_min``, ``torque_peak``, ``power_hub_peak``,
-        ``energy_hub``, flags and run statistics.
+        ``energy_hub``, flags, run statistics, and the numerical error:
+        ``energy_balance_max``, ``momentum_balance_max`` (largest |value| of the series
+        ``energy_balance``, ``momentum_balance``) with their scales (docs/fe.md).
     warnings : list of str
     snapshots : Snapshots
     elements : (E, 2) int array

@@ -30,9 +30,10 @@ SCHEDULED_CHECK = 0.05  # [s] the scheduled law's switch is checked at least thi
 ENERGY_BLOWUP = 1.5  # fail when K + U exceeds this times (initial energy + sum |M w| dt)
 DEPLOYED_FRACTION = 0.95
 # A result warns when its energy or angular-momentum balance (docs/fe.md, "Numerical error")
-# exceeds this share of its scale: 1 % is where the error starts to show in the numbers a
-# user reads (hub rate, arm length, taut fraction), well above the damped runs' 1e-3 and far
-# below the instability verdict's 50 % (ENERGY_BLOWUP).
+# exceeds this share of its scale. 1 %: the undamped chatter passes it within seconds (the
+# uncontrolled arms at 8 s, long before the instability verdict's 50 %, ENERGY_BLOWUP), the
+# angular momentum never comes near it (rounding, 1e-9); the damped web at cfl 0.8 reaches
+# 1-3 % while it is slack (the scheme's loss at the slack/taut switches), and says so.
 BALANCE_WARNING = 0.01
 NS_PER_ELEMENT_STEP = 6.5  # measured on the reference machine (docs/benchmarks.md, "FE")
 
@@ -627,7 +628,7 @@ def _summary(
 
 
 def _balance(name: str, t: np.ndarray, b: np.ndarray) -> dict[str, Any]:
-    """``NAME_max`` (the largest ``|b|``, signed) and ``t_NAME_max`` of a balance series."""
+    """``NAME_max`` (the largest ``|b|``) and ``t_NAME_max`` (its time) of a balance series."""
     ok = np.isfinite(b)
     if not ok.any():
         return {f"{name}_max": None, f"t_{name}_max": None}
