@@ -70,7 +70,8 @@ H_MASS_PENDING = 16  # the mass damping's last-step term, booked at the next ste
 H_IMPULSE = 17  # sum M dt [N m s]
 H_IMPULSE_ABS = 18  # sum |M| dt [N m s]
 H_FRICTION_PENDING = 19  # the friction's last-step term, booked at the next step [J]
-H_SIZE = 20
+H_JOINING = 20  # 1 when nodes were captured at the last update (they merge at the next step)
+H_SIZE = 21
 
 LIFT_OFF_NOISE = 1e-8  # [N] least outward pull that lifts a node off (rounding of cables at rest)
 # relative rate difference below which an attached node counts as already on the rigid body
@@ -156,6 +157,31 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
 
 
 @njit(nogil=True, cache=True)
+def merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt):
+    """Energy [J] lost when nodes join the rigid body (hub and attached nodes) this step: the
+    kinetic energy of the members' and the hub's rates about their common rate,
+    ``sum I_k (w_k - w_c)^2 / 2``, from sums about the body's own rate. A member that moved with
+    the body through the last update has the rate of its chord velocity, ``sin(om dt) / dt``,
+    and adds nothing (tied nodes are left out); the sums ``I_att``, ``L_att`` include the
+    joining nodes. Called only in steps where nodes join (exact for several at once)."""
+    om_chord = math.sin(om * dt) / dt
+    tol = MERGE_TOL * abs(om_chord)  # rate difference of a member that is only rounding
+    B = 0.0
+    for i in range(x.shape[0]):
+        fl = flag[i]
+        if fl == 0 or fl == 2 or fl == 3:
+            continue
+        r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+        d = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0] - r2 * om_chord
+        if abs(d) > tol * r2:
+            B += mass[i] * d * d / r2
+    if B <= 0.0:
+        return 0.0
+    dL = L_att - I_att * om_chord
+    return 0.5 * (B - dL * dL / (J + I_att))
+
+
+@njit(nogil=True, cache=True)
 def advance_jit(
     x,
     v,
@@ -219,6 +245,7 @@ def advance_jit(
     impulse_abs = hub[H_IMPULSE_ABS]
     damp_free = cmass > 0.0
     friction = mu < math.inf
+    joining = hub[H_JOINING] != 0.0  # nodes joined the rigid body at the last update
     omp = hub[H_OMEGA_PREV]
     I_prev = 0.0  # the rigid body's node inertia at the last step (for the hub's recoil)
     done = 0
@@ -232,12 +259,7 @@ def advance_jit(
         tau = 0.0
         I_free = 0.0
         L_free = 0.0
-        merge_B = 0.0
         om2 = om * om
-        # the rate about the axis of a node that moved with the body through the last update
-        # (its chord velocity): members already on the body add nothing to the merge below
-        om_chord = math.sin(om * dt) / dt
-        join_tol = MERGE_TOL * abs(om_chord)  # rate difference of a member that is rounding
         for i in range(P):
             fl = flag[i]
             xi = x[i, 0]
@@ -277,6 +299,7 @@ def advance_jit(
                         # the slip left is taken out inelastically: its axial velocity now,
                         # its rate about the body's in the merge below
                         d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
+                        joining = True
                     else:
                         gn = mu * normal
                         gt = -gn * st / sn
@@ -296,22 +319,12 @@ def advance_jit(
                     I_free += mass[i] * (xi * xi + yi * yi)
                     L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
                 continue
-            r2i = xi * xi + yi * yi
-            lzi = xi * v[i, 1] - yi * v[i, 0]
-            I_att += mass[i] * r2i
-            L_att += mass[i] * lzi
+            I_att += mass[i] * (xi * xi + yi * yi)
+            L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
             tau += xi * force[i, 1] - yi * force[i, 0]
-            if fl != 2:  # (tied nodes move with the body for good)
-                dli = lzi - r2i * om_chord
-                if abs(dli) > join_tol * r2i:  # a node joining: its rate is not the body's
-                    merge_B += mass[i] * dli * dli / r2i
-        # the nodes that join the rigid body this step (captured at the last update, or held
-        # by friction now) merge with it inelastically: lost is the kinetic energy of the
-        # attached nodes' and the hub's rates about their common rate, sum I_k (w_k - w_c)^2 / 2,
-        # from the sums about the body's rate (its members add nothing; tied nodes left out)
-        if merge_B > 0.0:
-            dL = L_att - I_att * om_chord
-            d_cap += 0.5 * (merge_B - dL * dL / (J + I_att))
+        if joining:
+            d_cap += merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt)
+            joining = False
         # 3. hub rate at the next half step
         rhs = J * om + L_att + dt * tau
         if prescribed:
@@ -403,6 +416,7 @@ def advance_jit(
                         d_cap += 0.5 * mi * loss
                     else:
                         d_cap += 0.5 * mi * (loss + v[i, 2] * v[i, 2])  # (merges next step)
+                        joining = True
                         v[i, 2] = 0.0
                         flag[i] = 1
                     captures += 1.0
@@ -436,6 +450,7 @@ def advance_jit(
                 if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
                     flag[i] = 4
                     d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]  # (merges at the next step)
+                    joining = True
             else:
                 if flag[i] == 4:
                     # sticking by friction: slips at the next step if it needs more than mu N
@@ -487,6 +502,7 @@ def advance_jit(
     hub[H_FRICTION_PENDING] = pending_f
     hub[H_IMPULSE] = impulse
     hub[H_IMPULSE_ABS] = impulse_abs
+    hub[H_JOINING] = 1.0 if joining else 0.0
     return done
 
 

@@ -86,18 +86,21 @@ def advance_numpy(
         I_att = float(np.sum(mass[att] * (xa * xa + ya * ya)))
         L_att = float(np.sum(mass[att] * (xa * v[att, 1] - ya * v[att, 0])))
         tau = float(np.sum(xa * force[att, 1] - ya * force[att, 0]))
-        # merge of the nodes joining the rigid body (kernels.advance_jit): their rates about
-        # the body's, members already on it (chord velocity) and tied nodes adding nothing
-        om_chord = math.sin(om * dt) / dt
-        r2a = xa * xa + ya * ya
-        lza = xa * v[att, 1] - ya * v[att, 0]
-        dl_all = lza - r2a * om_chord
-        join = (flag[att] != 2) & (np.abs(dl_all) > K.MERGE_TOL * abs(om_chord) * r2a)
-        dli = dl_all[join]
-        merge_B = float(np.sum(mass[att][join] * dli * dli / r2a[join]))
-        if merge_B > 0.0:
-            dL = L_att - I_att * om_chord
-            hub[K.H_DISS_CAPTURE] += 0.5 * (merge_B - dL * dL / (J + I_att))
+        if hub[K.H_JOINING] != 0.0:
+            # merge of the nodes captured at the last update with the rigid body
+            # (kernels.merge_loss_jit): their rates about the body's, members already on it
+            # (chord velocity) and tied nodes adding nothing
+            om_chord = math.sin(om * dt) / dt
+            r2a = xa * xa + ya * ya
+            lza = xa * v[att, 1] - ya * v[att, 0]
+            dl_all = lza - r2a * om_chord
+            join = (flag[att] != 2) & (np.abs(dl_all) > K.MERGE_TOL * abs(om_chord) * r2a)
+            dli = dl_all[join]
+            merge_B = float(np.sum(mass[att][join] * dli * dli / r2a[join]))
+            if merge_B > 0.0:
+                dL = L_att - I_att * om_chord
+                hub[K.H_DISS_CAPTURE] += 0.5 * (merge_B - dL * dL / (J + I_att))
+            hub[K.H_JOINING] = 0.0
         rhs = J * om + L_att + dt * tau
         if prescribes_rate_jit(ctrl):
             w = float(prescribed_rate_jit(ctrl, t + 0.5 * dt, hub[K.H_OMEGA0])[0])
@@ -148,6 +151,7 @@ def advance_numpy(
             # the body at the next step)
             loss = np.sum(v[cap] ** 2, axis=1) - lz * lz / rh2
             hub[K.H_DISS_CAPTURE] += 0.5 * float(np.sum(mass[cap] * loss))
+            hub[K.H_JOINING] = 1.0
             wn = lz / rh2
             sc = r_h / np.sqrt(r2[cap])
             x[cap, 0] *= sc
