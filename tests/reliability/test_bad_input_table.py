@@ -117,7 +117,7 @@ ROWS: list[Row] = [
         422, "the grid has 20 x 20 = 400 cells, more than the limit of 256 for a synchronous request (SPINWEB_MAX_SIZING_CELLS); submit it as a job of kind 'sizing'", ["body", "omega_max"],
         json_body=changed(SIZING_EXAMPLE, omega_max=[0.05 * (i + 1) for i in range(20)],
                           hub_radius=[0.5 * (i + 1) for i in range(20)])),
-    Row("oversize", "FE job over `SPINWEB_MAX_FE_NODE_STEPS` (= 1e6 here)", JOBS, 422, "the FE problem is too large: 81 nodes x 113700 time steps = 9.21e+06 node-steps (about 0.106 s), more than the limit SPINWEB_MAX_FE_NODE_STEPS = 1e+06; use a coarser mesh_width, a shorter simulation.t_end or fewer simulation.samples",
+    Row("oversize", "FE job over `SPINWEB_MAX_FE_NODE_STEPS` (= 1e6 here)", JOBS, 422, "the FE problem is too large: 81 nodes x 113700 time steps = 9.21e+06 node-steps (about 0.123 s), more than the limit SPINWEB_MAX_FE_NODE_STEPS = 1e+06; use a coarser mesh_width, a shorter simulation.t_end or fewer simulation.samples",
         ["body", "params"], json_body=FE_JOB_EXAMPLE, settings={"max_fe_node_steps": 1e6}),
     # --- unknown fields and laws ---
     Row("unknown", "unknown top-level field `extra`", SIM, 422, "Extra inputs are not permitted", ["body", "extra"],

@@ -35,7 +35,9 @@ DEPLOYED_FRACTION = 0.95
 # angular momentum never comes near it (rounding, 1e-9); the damped web at cfl 0.8 reaches
 # 1-3 % while it is slack (the scheme's loss at the slack/taut switches), and says so.
 BALANCE_WARNING = 0.01
-NS_PER_ELEMENT_STEP = 6.5  # measured on the reference machine (docs/benchmarks.md, "FE")
+# the default model on the reference machine: 6.1 ns for the example's, x 1.15 for the damping
+# passes with their bookkeeping, some more for a taut web (docs/benchmarks.md, "FE")
+NS_PER_ELEMENT_STEP = 7.5
 
 
 @dataclass
