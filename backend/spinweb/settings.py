@@ -1,4 +1,4 @@
-"""Run-time settings from environment variables (prefix ``SPINWEB_``), design.md §7.
+"""Run-time settings from environment variables (prefix ``SPINWEB_``), docs/design.md §7.
 
 =========================  ====================================================================
 variable                   meaning (default)
@@ -103,7 +103,8 @@ class Settings(BaseSettings):
         ge=1,
         description=(
             "Most accepted integrator steps of one analytical run [-]; unset: the core's cap. "
-            "A run that hits it stops early (status < 0); the steps grow with omega t_end."
+            "A run that hits it stops early (status limit_reached, failure max_steps); the "
+            "steps grow with omega t_end."
         ),
     )
 

@@ -19,7 +19,10 @@ def test_sizing_writes_json_csv_and_progress(tmp_path, capsys):
     cells = json.loads(out.read_text())["cells"]
     assert len(cells) == 6 and all(c["found"] for c in cells)
     rows = csv.read_text().splitlines()
-    assert rows[0].startswith("omega_max,hub_radius,found,torque_max") and len(rows) == 7
+    assert (
+        rows[0].startswith("omega_max [rad/s],hub_radius [m],found,torque_max [N m]")
+        and len(rows) == 7
+    )
     err = capsys.readouterr().err
     assert "6/6 cells" in err and "100%" in err
 
@@ -51,3 +54,14 @@ def test_mission(tmp_path):
     assert main(["mission", str(f), "-o", str(out)]) == 0
     d = json.loads(out.read_text())
     assert d["recommended"]["feasible"]
+
+
+def test_sizing_minimal_request_is_lagrange(tmp_path):
+    system = {"hub_mass": 100, "hub_radius": 6.3, "web_side": 100, "web_mass": 122,
+              "corner_mass": 1}  # fmt: skip
+    f = tmp_path / "req.json"
+    f.write_text(json.dumps({"system": system, "omega_max": [0.1], "hub_radius": [4.0]}))
+    out = tmp_path / "out.json"
+    assert main(["sizing", str(f), "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["arm_model"] == "lagrange" and d["cells"][0]["found"]

@@ -1,4 +1,4 @@
-"""Torque and power requirements (Fig. 14) and inverse mission sizing (design.md §3).
+"""Torque and power requirements (Fig. 14) and inverse mission sizing (docs/sizing.md).
 
 For each cell (omega_max, r_h) of a grid, the least ``M_max`` of the droop law (Eq. 7, with
 ``omega_0 = omega_max``) that deploys the arms successfully:
@@ -9,9 +9,10 @@ For each cell (omega_max, r_h) of a grid, the least ``M_max`` of the droop law (
   ``criteria.horizon``).
 
 The least ``M_max`` is bracketed by doubling or halving from a dimensional guess and then
-bisected to a relative tolerance; the value returned is itself a success. The whole search of
-a cell is one compiled call (:func:`search_cell_jit`); cells run in parallel threads (the
-kernels release the GIL).
+bisected to a relative tolerance; the value returned is itself a success. The runs use the
+system's arm model (``"lagrange"`` unless it names ``"paper"``, the model of the paper's
+Fig. 14), which the result reports. The whole search of a cell is one compiled call
+(:func:`search_cell_jit`); cells run in parallel threads (the kernels release the GIL).
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from . import analytical_kernels as K
 from .analytical import (
     DEFAULT_INITIAL_FRACTION,
     DEFAULT_RTOL,
@@ -36,10 +36,12 @@ from .analytical import (
     pack_system,
     tolerance_scales,
 )
+from .analytical import kernels as K
 from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive
 from .flywheel import Material, omega_allowable
+from .result import Result, Status, records_csv
 from .sizing_kernels import (
     R_E_HUB,
     R_E_MOTOR,
@@ -80,7 +82,7 @@ OUTCOMES = {
 
 @dataclass(frozen=True)
 class Criteria:
-    """Success test of an arm deployment (design.md §3)."""
+    """Success test of an arm deployment (docs/sizing.md)."""
 
     deployed_fraction: float = 0.95  # t_1: first time L >= fraction * H
     omega_fraction: float = 1.0 / 20.0  # |omega_h| > fraction * omega_max throughout
@@ -164,14 +166,35 @@ class Cell:
     omega_flywheel_peak: float | None
     message: str = ""
 
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
+    def to_dict(self) -> dict[str, Any]:
+        """The cell's fields (JSON-ready: every field is a Python scalar or None)."""
         return dict(self.__dict__)
 
 
+#: Units of a cell's fields (the CSV header names them).
+CELL_UNITS = {
+    "omega_max": "rad/s",
+    "hub_radius": "m",
+    "torque_max": "N m",
+    "t_deployed": "s",
+    "power_hub_peak": "W",
+    "power_flywheel_peak": "W",
+    "power_motor_peak": "W",
+    "energy_hub": "J",
+    "energy_motor": "J",
+    "omega_hub_min": "rad/s",
+    "bracket_low": "N m",
+    "flywheel_inertia": "kg m^2",
+    "omega_flywheel_initial": "rad/s",
+    "omega_flywheel_peak": "rad/s",
+}
+
+
 @dataclass
-class SizingResult:
-    """All cells of a search, row-major over (omega_max, hub_radius)."""
+class SizingResult(Result):
+    """All cells of a search, row-major over (omega_max, hub_radius) (the result contract of
+    :mod:`spinweb.core.result`): ``succeeded``, or ``cancelled`` with the cells searched
+    before the cancel."""
 
     cells: list[Cell]
     tolerance: float
@@ -179,17 +202,24 @@ class SizingResult:
     arm_model: str
     wall_time: float = 0.0
     warnings: list[str] = field(default_factory=list)
+    status: Status = Status.SUCCEEDED
+    message: str = ""
+    failure: str | None = None
 
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
+    def payload(self) -> dict[str, Any]:
+        """Cells, tolerance, criteria, arm model, wall time [s] and warnings."""
         return {
-            "cells": [c.as_dict() for c in self.cells],
+            "cells": [c.to_dict() for c in self.cells],
             "tolerance": self.tolerance,
             "criteria": dict(self.criteria.__dict__),
             "arm_model": self.arm_model,
             "wall_time": self.wall_time,
             "warnings": list(self.warnings),
         }
+
+    def to_csv(self) -> str:
+        """One row per cell (its scalar fields, with units)."""
+        return records_csv([c.to_dict() for c in self.cells], CELL_UNITS)
 
 
 def _none_if_nan(v: float) -> float | None:
@@ -241,6 +271,25 @@ def judge_run(
         float(torque_max), y0, P, C, Kc, t_max, rtol, atol, MAX_JUDGED_STEPS, info
     )
     return OUTCOMES.get(code, "?")
+
+
+def check_axes(
+    system: System, omega_max: Sequence[float], hub_radius: Sequence[float]
+) -> tuple[list[float], list[float], list[System]]:
+    """The grid axes checked (``omega_max[i]`` at most MAX_RATE, every ``hub_radius[j]``
+    below H): (omega_max, hub_radius, the system of each hub radius)."""
+    ws = check_grid("omega_max", omega_max)
+    for i, w in enumerate(ws):
+        if w > MAX_RATE:
+            raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
+    rs = check_grid("hub_radius", hub_radius)
+    systems = []
+    for j, r in enumerate(rs):
+        try:
+            systems.append(cell_system(system, r))
+        except InvalidInput as exc:
+            raise InvalidInput(f"hub_radius[{j}]", exc.rule) from None
+    return ws, rs, systems
 
 
 def search_cell(
@@ -333,7 +382,9 @@ def torque_power_search(
     Parameters
     ----------
     system : System
-        The other data (masses, web side, arms, arm model); its hub radius is replaced.
+        The other data (masses, web side, arms, arm model); its hub radius is replaced. The
+        result's ``arm_model`` is the system's (default ``"lagrange"``; the paper's Fig. 14
+        used ``"paper"``).
     omega_max, hub_radius : sequences of float
         Grid axes [rad/s], [m]; every r_h must be below H.
     criteria : Criteria, optional
@@ -345,7 +396,8 @@ def torque_power_search(
         Threads (default: the machine's cores).
     progress : callable(done, total), optional
     cancel : callable() -> bool, optional
-        Polled between cells; a cancelled search raises ``InterruptedError``.
+        Polled between cells; a cancelled search returns the cells searched so far with
+        ``status = "cancelled"``.
     """
     import time
 
@@ -354,17 +406,7 @@ def torque_power_search(
     tolerance = positive("tolerance", tolerance)
     if not 1e-6 <= tolerance <= 0.5:
         raise InvalidInput("tolerance", "must be between 1e-6 and 0.5")
-    ws = check_grid("omega_max", omega_max)
-    for i, w in enumerate(ws):
-        if w > MAX_RATE:
-            raise InvalidInput(f"omega_max[{i}]", f"must be at most {MAX_RATE:g} rad/s")
-    rs = check_grid("hub_radius", hub_radius)
-    systems = []
-    for j, r in enumerate(rs):
-        try:
-            systems.append(cell_system(system, r))
-        except InvalidInput as exc:
-            raise InvalidInput(f"hub_radius[{j}]", exc.rule) from None
+    ws, rs, systems = check_axes(system, omega_max, hub_radius)
     jobs = [(i, j) for i in range(len(ws)) for j in range(len(rs))]
     total = len(jobs)
     cells: list[Cell | None] = [None] * total
@@ -395,9 +437,10 @@ def torque_power_search(
                 done += 1
             if progress:
                 progress(done, total)
-    if stop.is_set():
-        raise InterruptedError("the search was cancelled")
     final = [c for c in cells if c is not None]
+    status, message = Status.SUCCEEDED, f"searched {len(final)} cells"
+    if stop.is_set():
+        status, message = Status.CANCELLED, f"cancelled after {len(final)} of {total} cells"
     warnings = [
         f"omega_max = {c.omega_max:g} rad/s, r_h = {c.hub_radius:g} m: {c.message}"
         for c in final
@@ -410,4 +453,62 @@ def torque_power_search(
         arm_model=system.arm_model,
         wall_time=time.perf_counter() - t0,
         warnings=warnings,
+        status=status,
+        message=message,
     )
+
+
+def judge_control(
+    system: System,
+    control: Control,
+    omega_0: float | None = None,
+    criteria: Criteria | None = None,
+    omega_reference: float | None = None,
+    initial_length: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+) -> tuple[str, float | None]:
+    """The Fig. 14 success test applied to any torque law: (outcome, t_1 [s] or None).
+
+    The criteria are those of the search (``|omega_h| > omega_fraction * omega_reference`` on
+    ``[0, horizon * t_1]``, ``L > deployed_fraction * H`` after ``t_1``), judged inside the
+    compiled integrator as for the droop runs; ``omega_reference`` defaults to the law's
+    ``omega_max``, else ``omega_0``. ``judge_control`` of a droop law from ``omega_max`` is
+    :func:`judge_run`.
+    """
+    criteria = criteria or Criteria()
+    if omega_0 is None:
+        omega_0 = control.default_omega_0()
+    if omega_0 is None:
+        raise InvalidInput("omega_0", f"is required for the {control.law!r} law")
+    omega_0 = positive("omega_0", omega_0)
+    w_ref = omega_reference or control.omega_max or omega_0
+    L0 = DEFAULT_INITIAL_FRACTION * system.H if initial_length is None else initial_length
+    P = pack_system(system, omega_0, L0, None, None)
+    P[K.P_DEPLOYED_FRACTION] = criteria.deployed_fraction
+    Kc = np.zeros(K.K_SIZE)
+    Kc[K.K_ENABLED] = 1.0
+    Kc[K.K_OMEGA_MIN] = criteria.omega_fraction * w_ref
+    Kc[K.K_HORIZON] = criteria.horizon
+    y0, mode0, s0 = initial_state(system, omega_0, L0)
+    t_max = min(MAX_T_END, T_MAX_FACTOR * system.H / (system.hub_radius * w_ref))
+    breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_max), dtype=float)
+    info = np.zeros(K.I_SIZE)
+    mode = K.initial_mode_jit(y0, mode0, s0, P, control.pack())
+    K.integrate_jit(
+        y0,
+        mode,
+        s0,
+        P,
+        control.pack(),
+        Kc,
+        t_max,
+        np.empty(0),
+        breaks,
+        rtol,
+        tolerance_scales(system, control, omega_0, rtol),
+        MAX_JUDGED_STEPS,
+        np.empty((0, K.NOUT)),
+        info,
+    )
+    code = -4 if info[K.I_STATUS] != K.STATUS_OK else int(info[K.I_CRIT])
+    return OUTCOMES.get(code, "?"), _none_if_nan(info[K.I_T_DEPLOYED])

@@ -1,8 +1,8 @@
 """Pydantic request and response models (units in every field description).
 
-``spinweb.schemas.service`` turns a validated request into a result through ``spinweb.core``;
-the REST API and the CLI share it, and so share one error format
-(:mod:`spinweb.schemas.errors`).
+The models own the types, ranges, defaults and unknown fields of every input; the use cases
+that turn a validated request into a result are :mod:`spinweb.service`. The REST API, the
+CLI and the worker share one error format (:mod:`spinweb.schemas.errors`).
 """
 
 from .analytical import (
@@ -25,7 +25,8 @@ from .control import (
     ScheduledControl,
     SpinUpControl,
 )
-from .errors import RequestInvalid
+from .errors import RequestInvalid, parse
+from .fe import FEEnsembleRequest, FERequest
 from .flywheel import FLYWHEEL_EXAMPLE, TI_6AL_4V, FlywheelRequest, FlywheelResult, MaterialSpec
 from .sizing import (
     MISSION_EXAMPLE,
@@ -35,7 +36,7 @@ from .sizing import (
     SizingRequest,
     SizingResult,
 )
-from .system import BUDGET_SYSTEM, PAPER_SYSTEM, SystemSpec
+from .system import BUDGET_SYSTEM, PAPER_FIGURE_SYSTEM, PAPER_SYSTEM, SystemSpec
 
 __all__ = [
     "BUDGET_EXAMPLE",
@@ -48,6 +49,7 @@ __all__ = [
     "MAX_SAMPLES",
     "MAX_T_END",
     "MISSION_EXAMPLE",
+    "PAPER_FIGURE_SYSTEM",
     "PAPER_SYSTEM",
     "SIZING_EXAMPLE",
     "TI_6AL_4V",
@@ -55,6 +57,8 @@ __all__ = [
     "BudgetsResult",
     "ControlSpec",
     "DroopControl",
+    "FEEnsembleRequest",
+    "FERequest",
     "FlywheelRequest",
     "FlywheelResult",
     "MaterialSpec",
@@ -72,4 +76,5 @@ __all__ = [
     "SizingResult",
     "SpinUpControl",
     "SystemSpec",
+    "parse",
 ]

@@ -2,48 +2,57 @@
 
 from __future__ import annotations
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, model_validator
 
-from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
+from spinweb.core.analytical import DEFAULT_RTOL, LIMITS, MAX_RATE
+
+from .common import (
+    MAX_SAMPLES,
+    MAX_T_END,
+    PI_10,
+    Integer,
+    Number,
+    RequestModel,
+    ResultModel,
+    ResultStatus,
+)
 from .control import ControlSpec
-from .system import PAPER_SYSTEM, SystemSpec
+from .flywheel import MaterialSpec
+from .system import PAPER_FIGURE_SYSTEM, SystemSpec
 
 
 class SimulationParams(RequestModel):
     """Time span, initial state and output grid of one analytical run."""
 
     t_end: Number = Field(
-        gt=0,
-        le=MAX_T_END,
+        **LIMITS["simulation.t_end"].bounds(),
         description=f"Simulated time [s], in (0, {MAX_T_END:g}].",
         examples=[300.0],
     )
     omega_0: Number | None = Field(
         None,
-        ge=0,
+        **LIMITS["simulation.omega_0"].bounds(),
         description=(
-            "Initial hub rate omega_h(0) [rad/s], >= 0; null: omega_max for 'droop', 0 for "
-            "'spin_up', required for 'none' and 'scheduled'."
+            f"Initial hub rate omega_h(0) [rad/s], 0 to {MAX_RATE:g}; null: omega_max for "
+            "'droop', 0 for 'spin_up', required for 'none' and 'scheduled'."
         ),
         examples=[None],
     )
     initial_length: Number | None = Field(
         None,
-        gt=0,
+        **LIMITS["simulation.initial_length"].bounds(),
         description="Deployed arm length at t = 0, L_0 [m], in (0, H); null: 0.01 H.",
         examples=[None],
     )
     samples: Integer = Field(
         1001,
-        ge=2,
-        le=MAX_SAMPLES,
+        **LIMITS["simulation.samples"].bounds(),
         description=f"Points of the uniform output grid over [0, t_end] [-], 2 to {MAX_SAMPLES}.",
         examples=[1001],
     )
     rtol: Number = Field(
-        1e-9,
-        ge=1e-13,
-        le=1e-3,
+        DEFAULT_RTOL,
+        **LIMITS["simulation.rtol"].bounds(),
         description="Relative tolerance of the adaptive integrator [-], 1e-13 to 1e-3.",
     )
 
@@ -52,7 +61,9 @@ class SimulationFlywheel(RequestModel):
     """A counter-rotating flywheel driven by the hub motor (+M on the hub, -M on the disc)."""
 
     inertia: Number = Field(
-        gt=0, description="Flywheel moment of inertia J_f [kg m^2], > 0.", examples=[6.26]
+        **LIMITS["flywheel.inertia"].bounds(),
+        description="Flywheel moment of inertia J_f [kg m^2], > 0.",
+        examples=[6.26],
     )
     omega_0: Number | None = Field(
         None,
@@ -61,24 +72,71 @@ class SimulationFlywheel(RequestModel):
             "J_f omega_f0 = -J_s0 omega_0 (Eq. 3)."
         ),
     )
+    omega_allowable: Number | None = Field(
+        None,
+        **LIMITS["flywheel.omega_allowable"].bounds(),
+        description=(
+            "The disc's allowable rate omega_f,max [rad/s], > 0 (its burst rate over the "
+            "safety factor): a warning when |omega_f| exceeds it. Or give material and radius "
+            "instead; null with neither: not checked."
+        ),
+    )
+    material: MaterialSpec | None = Field(
+        None,
+        description="Disc material: with radius and safety_factor, omega_f,max from Eq. 9.",
+    )
+    radius: Number | None = Field(
+        None, gt=0, description="Disc radius r_f [m], > 0 (with material)."
+    )
+    safety_factor: Number = Field(
+        1.0, ge=1, description="Stress safety factor SF of Eq. 9 [-], >= 1 (with material)."
+    )
+    power_limit: Number | None = Field(
+        None,
+        **LIMITS["flywheel.power_limit"].bounds(),
+        description=(
+            "The motor's power limit [W], > 0: a warning when the motor power "
+            "|M (omega_h - omega_f)| exceeds it; null: not checked."
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _one_rate_limit(self) -> SimulationFlywheel:
+        if (self.material is None) != (self.radius is None):
+            raise ValueError("give material and radius together (Eq. 9 needs both)")
+        if self.material is not None and self.omega_allowable is not None:
+            raise ValueError("give either omega_allowable or material and radius, not both")
+        return self
+
+    def allowable_rate(self) -> float | None:
+        """omega_f,max [rad/s]: given, or Eq. 9 of material and radius; None if neither."""
+        if self.omega_allowable is not None:
+            return float(self.omega_allowable)
+        if self.material is None or self.radius is None:
+            return None
+        from spinweb.core.flywheel import omega_allowable
+
+        return omega_allowable(self.material.to_core(), self.radius, self.safety_factor)
 
 
+# The paper's figures, with its printed arm equations (arm_model "paper") so that they are
+# reproduced; a request that names no arm model gets "lagrange" (docs/analytical.md).
 FIG10_DROOP = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "droop", "torque_max": 126.0, "omega_max": PI_10},
     "simulation": {"t_end": 300.0, "omega_0": None, "initial_length": None, "samples": 1001},
 }
 """Paper Fig. 10: droop control with M_max = 126 N m and omega_max = pi/10 rad/s."""
 
 FIG7_FREE = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "none"},
     "simulation": {"t_end": 300.0, "omega_0": PI_10, "samples": 1001},
 }
 """Paper Fig. 7: no control, from omega_0 = pi/10 rad/s (the hub reverses, the arms coil back)."""
 
 FIG9_SPIN_UP = {
-    "system": PAPER_SYSTEM,
+    "system": PAPER_FIGURE_SYSTEM,
     "control": {"law": "spin_up", "omega_max": PI_10, "ramp_time": 75.0},
     "simulation": {"t_end": 300.0, "samples": 1001},
 }
@@ -108,6 +166,9 @@ Series = list[float | None]
 class SimulateSummary(ResultModel):
     """Scalars of a run; more may be present. null where a value does not exist."""
 
+    arm_model: str | None = Field(
+        None, description="Arm model of the run, 'lagrange' or 'paper' [-]."
+    )
     t_deployed: float | None = Field(
         None, description="First time with L >= 0.95 H [s]; null if never."
     )
@@ -166,7 +227,20 @@ class SimulateResult(ResultModel):
         default_factory=list,
         description="Model warnings [-]: slack arm, hub reversal, coil-back, Eq. 5 ratio < 1.",
     )
-    status: int = Field(description="Integrator status [-]: 0 reached t_end, < 0 failed.")
-    success: bool | None = Field(None, description="True when the run reached t_end [-].")
+    status: ResultStatus = Field(
+        description="How the run ended [-]: 'succeeded' (reached t_end), 'failed' or "
+        "'limit_reached' (the step budget SPINWEB_MAX_STEPS)."
+    )
+    failure: str | None = Field(
+        None,
+        description="What stopped a run that did not succeed [-]: 'non_finite', "
+        "'step_too_small', 'singular' or 'max_steps'; null on success.",
+    )
+    code: int = Field(
+        description="The integrator's status code [-]: 0 reached t_end, < 0 stopped early "
+        "(-1 max_steps, -2 step_too_small, -3 non_finite, -4 singular); the 'status' of "
+        "results before 0.2, kept for old clients."
+    )
+    success: bool = Field(description="True when the run reached t_end [-].")
     message: str = Field("", description="Integrator message [-].")
     units: dict[str, str] | None = Field(None, description="Unit of each series [-].")

@@ -8,14 +8,8 @@ from fastapi import APIRouter, Body, Query
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from spinweb.schemas import (
-    FIG7_FREE,
-    FIG9_SPIN_UP,
-    FIG10_DROOP,
-    SimulateRequest,
-    SimulateResult,
-    service,
-)
+from spinweb import service
+from spinweb.schemas import FIG7_FREE, FIG9_SPIN_UP, FIG10_DROOP, SimulateRequest, SimulateResult
 from spinweb.settings import Settings
 
 from ..deps import SettingsDep
@@ -24,11 +18,17 @@ router = APIRouter(prefix="/analytical", tags=["analytical"])
 
 EXAMPLES = {
     "fig10_droop": {
-        "summary": "Fig. 10: droop, 126 N m, pi/10 rad/s",
+        "summary": "Fig. 10: droop, 126 N m, pi/10 rad/s (the paper's arm equations)",
         "value": FIG10_DROOP,
     },
-    "fig7_free": {"summary": "Fig. 7: uncontrolled from pi/10 rad/s", "value": FIG7_FREE},
-    "fig9_spin_up": {"summary": "Fig. 9: spin-up to pi/10 over 75 s", "value": FIG9_SPIN_UP},
+    "fig7_free": {
+        "summary": "Fig. 7: uncontrolled from pi/10 rad/s (the paper's arm equations)",
+        "value": FIG7_FREE,
+    },
+    "fig9_spin_up": {
+        "summary": "Fig. 9: spin-up to pi/10 over 75 s (the paper's arm equations)",
+        "value": FIG9_SPIN_UP,
+    },
 }
 
 
@@ -45,7 +45,7 @@ def _run(req: SimulateRequest, settings: Settings, fmt: str) -> Response:
             media_type="text/csv",
             headers={"Content-Disposition": 'attachment; filename="simulation.csv"'},
         )
-    return Response(service.dumps(service.result_dict(result)), media_type="application/json")
+    return Response(service.dumps(result.to_data()), media_type="application/json")
 
 
 @router.post(
@@ -67,7 +67,12 @@ async def simulate(
 ) -> Response:
     """Arrays on the uniform grid of `samples` points over [0, t_end], `summary` and `warnings`.
 
+    The arm equations are `system.arm_model`: 'lagrange' unless the body names 'paper' (the
+    paper's printed equations, which the Fig. examples name to reproduce its figures); the
+    result says which in `summary.arm_model`.
+
     The integration runs in a worker thread, so the API keeps answering meanwhile. A run that
-    the integrator could not finish still answers 200, with `status` < 0 and `message`.
+    the integrator could not finish still answers 200, with `status` 'failed' or
+    'limit_reached', `failure` (what stopped it), `message` and the samples computed.
     """
     return await run_in_threadpool(_run, req, settings, format)

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..control import Control
+from ..result import Status
+from ..timegrid import output_grid
 from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
@@ -316,7 +318,7 @@ def run(
     names = list(SERIES_UNITS)
     S = {k: np.full(n, np.nan) for k in names}
     alpha_arms = np.full(len(full.chains), np.nan)  # each arm's alpha, kept continuous in time
-    t_grid = np.linspace(0.0, p.t_end, n)
+    t_grid = output_grid(p.t_end, n)
     snap_idx = (
         np.unique(np.round(np.linspace(0, n - 1, p.snapshots)).astype(int))
         if p.snapshots > 0
@@ -401,7 +403,7 @@ def run(
     err = sample(0)
     step = 0
     chunk = CHUNK_STEPS
-    if control.law == "scheduled":
+    if control.uses_arm_length:  # scheduled, or a table on L: L refreshed at this cadence
         chunk = max(1, min(chunk, int(SCHEDULED_CHECK / pl.dt)))
     wall_last = time.perf_counter()
     kernel_time = 0.0
@@ -442,11 +444,12 @@ def run(
                     if p.release_control is not None:
                         control = p.release_control
                         ctrl = control.pack()
-                if control.law == "scheduled" and hub[K.H_SWITCHED] == 0.0:
+                if control.uses_arm_length and hub[K.H_SWITCHED] == 0.0:
                     x, _, flag = full_state()
                     L, _ = measure_arms(full, x, flag, float(hub[K.H_THETA]))
                     hub[K.H_ARM_LENGTH] = L
-                    if L >= float(control.until_fraction) * H_arm:  # type: ignore[arg-type]
+                    frac = control.until_fraction or 1.0
+                    if control.law == "scheduled" and L >= frac * H_arm:
                         hub[K.H_SWITCHED] = 1.0
                 if cancel is not None and cancel():
                     status, message = "cancelled", f"Cancelled at t = {step * pl.dt:.6g} s."
@@ -486,7 +489,10 @@ def run(
         np.stack(snap_pos) if snap_pos else np.zeros((0, full.n_nodes, 3), dtype=np.float32),
     )
     return FEResult(
-        status=status,
+        status=Status(status),
+        # every way this loop fails is an instability of the explicit scheme (the messages
+        # say which sign of it: non-finite motion, a non-finite hub rate, an energy blow-up)
+        failure="instability" if status == Status.FAILED else None,
         message=message,
         series=series,
         summary=summary,

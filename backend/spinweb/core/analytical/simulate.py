@@ -1,47 +1,21 @@
-"""Three-degree-of-freedom deployment of the coiled arms (Eqs. 10-29, design.md §2).
-
-Degrees of freedom: the hub rate ``omega_h``, the coiling angle ``phi`` (coiled phase) or the
-arm angle ``varphi`` (free phase), and, through Eq. 24, the deployed length ``L``. The arms
-trail the hub (``s = -1``), start at ``L_0`` (default ``0.01 H``) with ``phi_dot = 0``, and go
-through the phases
-
-* **held** - at the stowed stop ``L = L_0``, riding with the hub, until the coiled equations
-  with ``phi_dot = 0`` give an unwinding acceleration;
-* **coiled** - Eqs. 26-28, until ``phi`` reaches 0 (coil-off) or ``L`` falls back to ``L_0``;
-* **free** - Eqs. 10, 20, 21 with ``L = H``, until ``|varphi|`` passes ``pi/2`` (the arm wraps
-  back: coiled again with ``s = sign(varphi)``).
-
-Two arm models (``System.arm_model``):
-
-``"paper"``
-    The printed equations. Eqs. 21 and 28 weight the transverse balance by ``(a, b)``, which
-    makes the net transverse *force* on the arm vanish; with web mass on the arms the model
-    therefore does not conserve angular momentum.
-``"lagrange"``
-    The same kinematics with Lagrange's equations of its kinetic energy: the transverse
-    equations become moment balances weighted by ``(b, c)`` (``c`` from the arm's second
-    moment), and the still-coiled web mass rides on the hub. It conserves angular momentum
-    (with ``M = 0``) and energy. Both models are identical when ``m_w = 0``.
-
-The integrator is a compiled Dormand-Prince 5(4) pair with dense output and event location
-(:mod:`spinweb.core.analytical_kernels`).
-"""
+"""The Python driver of the analytical model: inputs checked and packed, the compiled
+integrator run, the result built (series, summary, warnings)."""
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from . import analytical_kernels as K
-from ._json import json_list, json_scalar
-from .control import Control
-from .errors import InvalidInput, finite, positive
-from .system import System
+from ..control import Control
+from ..errors import InvalidInput, finite
+from ..limits import Limit
+from ..system import System
+from ..timegrid import output_grid
+from . import kernels as K
+from .result import SERIES, STATUS_MESSAGES, AnalyticalResult
 
 MAX_SAMPLES = 100_001  # most output samples of one run
 MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
@@ -49,95 +23,9 @@ MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
 MAX_RATE = 1.0e3  # largest hub rate accepted [rad/s] (9549 rpm; the paper's largest is 12.6)
 DEFAULT_RTOL = 1e-9
 DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
-DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (design.md §3)
+DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (docs/sizing.md)
 NOT_JUDGED = np.zeros(K.K_SIZE)  # criteria array of a plain run
 ATOL_FRACTION = 1e-3  # absolute tolerance = rtol * ATOL_FRACTION * the component's scale
-
-#: Output series of a result, in column order, with their units.
-SERIES = {
-    "t": (K.O_T, "s"),
-    "arm_length": (K.O_L, "m"),
-    "alpha": (K.O_ALPHA, "rad"),
-    "omega_hub": (K.O_OMEGA, "rad/s"),
-    "omega_corner": (K.O_OMEGA_C, "rad/s"),
-    "torque": (K.O_TORQUE, "N m"),
-    "tension": (K.O_TENSION, "N"),
-    "power_hub": (K.O_POWER, "W"),
-    "energy_hub": (K.O_ENERGY, "J"),
-    "angular_momentum": (K.O_ANG_MOM, "kg m^2/s"),
-    "kinetic_energy": (K.O_KIN, "J"),
-    "coriolis_ratio": (K.O_CORIOLIS, "1"),
-    "inertial_ratio": (K.O_INERTIAL, "1"),
-    "phase": (K.O_PHASE, "0 held, 1 coiled, 2 free"),
-    "arm_speed": (K.O_L_DOT, "m/s"),
-    "omega_flywheel": (K.O_OMEGA_F, "rad/s"),
-    "power_flywheel": (K.O_POWER_F, "W"),
-    "power_motor": (K.O_POWER_M, "W"),
-    "energy_motor": (K.O_ENERGY_M, "J"),
-}
-
-STATUS_MESSAGES = {
-    K.STATUS_OK: "The integration reached t_end.",
-    K.STATUS_MAX_STEPS: "Stopped: more than the allowed number of integrator steps.",
-    K.STATUS_STEP_TOO_SMALL: "Stopped: the step size fell below the time resolution.",
-    K.STATUS_NON_FINITE: "Stopped: the solution became non-finite.",
-    K.STATUS_SINGULAR: "Stopped: the equations of motion became singular.",
-}
-
-
-@dataclass
-class AnalyticalResult:
-    """Outcome of :func:`simulate`, in the manner of scipy's ``OdeResult``.
-
-    Attributes
-    ----------
-    status : int
-        0 reached ``t_end``; negative: stopped early (see ``message``).
-    message : str
-        Human-readable account of ``status``.
-    series : dict of str to ndarray
-        The time series on the uniform grid (keys of :data:`SERIES`); after an early stop
-        they hold only the samples computed.
-    summary : dict
-        Deployment time, extremes, energies and flags.
-    warnings : list of str
-        Broken model assumptions and failure modes (slack arm, hub reversal, coil-back,
-        Eq. 5 ratio below 1).
-    """
-
-    status: int
-    message: str
-    series: dict[str, np.ndarray]
-    summary: dict[str, Any]
-    warnings: list[str] = field(default_factory=list)
-    inputs: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def success(self) -> bool:
-        """True when the integration reached ``t_end``."""
-        return self.status == 0
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: the series as lists (non-finite values as None)."""
-        out: dict[str, Any] = {name: json_list(v) for name, v in self.series.items()}
-        out["summary"] = {k: json_scalar(v) for k, v in self.summary.items()}
-        out["warnings"] = list(self.warnings)
-        out["status"] = self.status
-        out["success"] = self.success
-        out["message"] = self.message
-        out["units"] = {name: unit for name, (_, unit) in SERIES.items() if name in self.series}
-        return out
-
-    def to_csv(self) -> str:
-        """The series as CSV: a header row, then one row per sample."""
-        names = list(self.series)
-        buf = io.StringIO()
-        buf.write(",".join(names) + "\n")
-        data = np.column_stack([self.series[n] for n in names]) if names else np.empty((0, 0))
-        for rowv in data:
-            buf.write(",".join("" if not math.isfinite(v) else repr(float(v)) for v in rowv))
-            buf.write("\n")
-        return buf.getvalue()
 
 
 def pack_system(
@@ -182,6 +70,21 @@ def initial_state(
     return y0, K.COILED, s0
 
 
+#: The range of each run parameter: the request model (``spinweb.schemas.analytical``) and
+#: :func:`resolve_inputs` both read it.
+LIMITS: dict[str, Limit] = {
+    "simulation.t_end": Limit(gt=0.0, le=MAX_T_END, unit="s"),
+    "simulation.samples": Limit(ge=2, le=MAX_SAMPLES, integer=True),
+    "simulation.rtol": Limit(ge=1e-13, le=1e-3),
+    "simulation.omega_0": Limit(ge=0.0, le=MAX_RATE, unit="rad/s"),
+    "simulation.initial_length": Limit(gt=0.0),
+    "flywheel.inertia": Limit(gt=0.0),
+    "flywheel.omega_allowable": Limit(gt=0.0, unit="rad/s"),
+    "flywheel.power_limit": Limit(gt=0.0, unit="W"),
+    "control.omega_max": Limit(le=MAX_RATE, unit="rad/s"),
+}
+
+
 def resolve_inputs(
     system: System,
     control: Control,
@@ -191,35 +94,25 @@ def resolve_inputs(
     samples: int,
     rtol: float,
 ) -> tuple[float, float, float, int, float]:
-    """Validate the run parameters; returns (t_end, omega_0, L_0, samples, rtol)."""
-    t_end = positive("simulation.t_end", t_end)
-    if t_end > MAX_T_END:
-        raise InvalidInput("simulation.t_end", f"must be at most {MAX_T_END:g} s")
-    if isinstance(samples, bool) or int(samples) != samples:
-        raise InvalidInput("simulation.samples", "must be an integer")
-    samples = int(samples)
-    if not 2 <= samples <= MAX_SAMPLES:
-        raise InvalidInput("simulation.samples", f"must be between 2 and {MAX_SAMPLES}")
-    rtol = positive("simulation.rtol", rtol)
-    if not 1e-13 <= rtol <= 1e-3:
-        raise InvalidInput("simulation.rtol", "must be between 1e-13 and 1e-3")
-    if control.omega_max is not None and control.omega_max > MAX_RATE:
-        raise InvalidInput("control.omega_max", f"must be at most {MAX_RATE:g} rad/s")
+    """Check the run parameters against :data:`LIMITS` and the rules that need the system
+    (``initial_length`` below ``H``) or the law (the default ``omega_0``); returns
+    (t_end, omega_0, L_0, samples, rtol)."""
+    t_end = LIMITS["simulation.t_end"].check("simulation.t_end", t_end)
+    samples = LIMITS["simulation.samples"].check_int("simulation.samples", samples)
+    rtol = LIMITS["simulation.rtol"].check("simulation.rtol", rtol)
+    if control.omega_max is not None:
+        LIMITS["control.omega_max"].check("control.omega_max", control.omega_max)
     if omega_0 is None:
         omega_0 = control.default_omega_0()
         if omega_0 is None:
             raise InvalidInput(
                 "simulation.omega_0", f"is required for the {control.law!r} control law"
             )
-    omega_0 = finite("simulation.omega_0", omega_0)
-    if omega_0 < 0.0:
-        raise InvalidInput("simulation.omega_0", "must be 0 or greater (the hub spins at +z)")
-    if omega_0 > MAX_RATE:
-        raise InvalidInput("simulation.omega_0", f"must be at most {MAX_RATE:g} rad/s")
+    omega_0 = LIMITS["simulation.omega_0"].check("simulation.omega_0", omega_0)
     if initial_length is None:
         L0 = DEFAULT_INITIAL_FRACTION * system.H
     else:
-        L0 = positive("simulation.initial_length", initial_length)
+        L0 = LIMITS["simulation.initial_length"].check("simulation.initial_length", initial_length)
         if L0 >= system.H:
             raise InvalidInput(
                 "simulation.initial_length",
@@ -239,6 +132,8 @@ def simulate(
     flywheel_inertia: float | None = None,
     flywheel_omega_0: float | None = None,
     max_steps: int = MAX_STEPS,
+    flywheel_omega_allowable: float | None = None,
+    power_limit: float | None = None,
 ) -> AnalyticalResult:
     """Simulate the arm deployment from ``t = 0`` to ``t_end``.
 
@@ -261,6 +156,12 @@ def simulate(
         ``J_f`` [kg m^2]; with it the result has ``omega_flywheel`` and ``power_flywheel``.
     flywheel_omega_0 : float, optional
         Initial flywheel rate [rad/s]; default: zero total angular momentum.
+    flywheel_omega_allowable : float, optional
+        The disc's allowable rate ``omega_f,max`` [rad/s] (Eq. 9 with its safety factor); a
+        warning when ``|omega_f|`` exceeds it (needs ``flywheel_inertia``).
+    power_limit : float, optional
+        The motor's power limit [W]; a warning when the motor power ``|M (omega_h -
+        omega_f)|`` (``|M omega_h|`` without a flywheel) exceeds it.
 
     Returns
     -------
@@ -270,27 +171,103 @@ def simulate(
         system, control, t_end, omega_0, initial_length, samples, rtol
     )
     if flywheel_inertia is not None:
-        flywheel_inertia = positive("flywheel.inertia", flywheel_inertia)
+        flywheel_inertia = LIMITS["flywheel.inertia"].check("flywheel.inertia", flywheel_inertia)
     if flywheel_omega_0 is not None:
         flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
+    if flywheel_omega_allowable is not None:
+        if flywheel_inertia is None:
+            raise InvalidInput("flywheel.omega_allowable", "needs flywheel.inertia")
+        flywheel_omega_allowable = LIMITS["flywheel.omega_allowable"].check(
+            "flywheel.omega_allowable", flywheel_omega_allowable
+        )
+    if power_limit is not None:
+        power_limit = LIMITS["flywheel.power_limit"].check("flywheel.power_limit", power_limit)
     P = pack_system(system, omega_0, L0, flywheel_inertia, flywheel_omega_0)
     C = control.pack()
     y0, mode0, s0 = initial_state(system, omega_0, L0)
-    t_grid = np.linspace(0.0, t_end, samples)
+    t_grid = output_grid(t_end, samples)
     breaks = np.array(sorted(b for b in control.breakpoints() if 0.0 < b < t_end), dtype=float)
     atol = tolerance_scales(system, control, omega_0, rtol)
     out = np.full((samples, K.NOUT), np.nan)
     info = np.zeros(K.I_SIZE)
     n_out = run_kernel(
-        y0, mode0, s0, P, C, NOT_JUDGED, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+        y0,
+        mode0,
+        s0,
+        P,
+        C,
+        NOT_JUDGED,
+        t_end,
+        t_grid,
+        breaks,
+        rtol,
+        atol,
+        max_steps,
+        out,
+        info,
     )
-    return build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
+    res = build_result(system, control, omega_0, L0, t_end, out[:n_out], info, flywheel_inertia)
+    check_limits(res, flywheel_omega_allowable, power_limit)
+    return res
+
+
+def check_limits(
+    res: AnalyticalResult, omega_allowable: float | None, power_limit: float | None
+) -> None:
+    """Summary values and warnings of the flywheel's stated limits, added to ``res``.
+
+    ``omega_allowable`` [rad/s]: the disc's allowable rate (burst rate over its safety
+    factor); ``power_limit`` [W]: the motor's. The summary gets ``omega_flywheel_allowable``,
+    ``flywheel_rate_margin`` (allowable / peak ``|omega_f|``, < 1 is over),
+    ``power_motor_peak``, ``power_limit`` and ``power_margin``.
+    """
+    s, t = res.summary, res.series["t"]
+
+    def worst(a: np.ndarray) -> tuple[float, float]:
+        """(peak of |a|, its time); NaN when a has no finite value."""
+        if not a.size or not np.isfinite(a).any():
+            return math.nan, math.nan
+        k = int(np.nanargmax(np.abs(a)))
+        return float(abs(a[k])), float(t[k])
+
+    if omega_allowable is not None and "omega_flywheel" in res.series:
+        wf = res.series["omega_flywheel"]
+        peak, t_peak = worst(wf)
+        s["omega_flywheel_allowable"] = omega_allowable
+        s["flywheel_rate_margin"] = omega_allowable / peak if peak > 0 else None
+        over = np.abs(wf) > omega_allowable
+        if over.any():
+            t_over = float(t[np.argmax(over)])
+            res.warnings.append(
+                f"flywheel over its allowable rate: |omega_f| exceeds omega_f,max = "
+                f"{omega_allowable:.4g} rad/s from t = {t_over:.4g} s and peaks at "
+                f"{peak:.4g} rad/s (x{peak / omega_allowable:.3g}) at t = {t_peak:.4g} s; the "
+                "disc would burst: give it more inertia J_f (thicker or larger), or less torque"
+            )
+    if power_limit is not None:
+        name = "power_motor" if "omega_flywheel" in res.series else "power_hub"
+        pm = res.series[name]
+        peak, t_peak = worst(pm)
+        s["power_motor_peak"] = peak if math.isfinite(peak) else None
+        s["power_limit"] = power_limit
+        s["power_margin"] = power_limit / peak if peak > 0 else None
+        over = pm > power_limit
+        if over.any():
+            t_over = float(t[np.argmax(over)])
+            what = "|M (omega_h - omega_f)|" if name == "power_motor" else "|M omega_h|"
+            res.warnings.append(
+                f"over the power limit: the motor power {what} exceeds {power_limit:.4g} W "
+                f"from t = {t_over:.4g} s and peaks at {peak:.4g} W (x{peak / power_limit:.3g}) "
+                f"at t = {t_peak:.4g} s"
+            )
 
 
 def tolerance_scales(system: System, control: Control, omega_0: float, rtol: float) -> np.ndarray:
     """Absolute tolerances per state component: ``rtol * ATOL_FRACTION * scale``."""
     w_scale = max(abs(omega_0), control.omega_max or 0.0, 1e-6)
-    if control.law in ("scheduled",) and control.torque:
+    if (control.law == "scheduled" and control.torque) or (
+        control.law == "table" and any(control.knot_torques or ())
+    ):
         w_scale = max(w_scale, 1e-3)
     J0 = system.inertia_stowed()
     e_scale = max(0.5 * J0 * w_scale * w_scale, 1e-9)
@@ -320,9 +297,52 @@ def run_kernel(
     mode = K.initial_mode_jit(y0, mode0, s0, P, C)
     return int(
         K.integrate_jit(
-            y0, mode, s0, P, C, Kc, t_end, t_grid, breaks, rtol, atol, max_steps, out, info
+            y0,
+            mode,
+            s0,
+            P,
+            C,
+            Kc,
+            t_end,
+            t_grid,
+            breaks,
+            rtol,
+            atol,
+            max_steps,
+            out,
+            info,
         )
     )
+
+
+def reversal_warning(
+    control: Control, t_reversal: float, omega_min: float, summary: Mapping[str, Any]
+) -> str:
+    """The hub-reversal warning: when, how far, and for the droop law what it means.
+
+    Under the droop law a reversed hub (omega_h < 0) makes Eq. 7 ask for more than its
+    stall torque ``M_max``; the run then fails the sizing criterion
+    ``|omega_h| > omega_fraction * omega_max`` (docs/sizing.md), and the remedy is a
+    larger ``torque_max``.
+    """
+    msg = (
+        f"hub reversal: omega_h changes sign at t = {t_reversal:.4g} s and falls to "
+        f"{omega_min:.4g} rad/s (the hub turns backwards)"
+    )
+    peak = summary.get("torque_peak")
+    if (
+        control.law == "droop"
+        and control.torque_max is not None
+        and peak is not None
+        and peak > control.torque_max * (1.0 + 1e-9)
+    ):
+        msg += (
+            f"; the droop law (Eq. 7) then asks for more than its stall torque: peak |M| = "
+            f"{peak:.4g} N m > M_max = {control.torque_max:.4g} N m. This torque does not "
+            "hold the deployment; the least M_max that keeps |omega_h| > omega_max/20 is what "
+            "the torque/power search (spinweb sizing, POST /api/v1/sizing/torque-power) finds"
+        )
+    return msg
 
 
 def _nan_to_none(v: float) -> float | None:
@@ -360,6 +380,7 @@ def build_result(
     t_dep = info[K.I_T_DEPLOYED]
     omega_min = min(float(np.min(w)) if w.size else math.inf, info[K.I_OMEGA_MIN])
     summary: dict[str, Any] = {
+        "arm_model": system.arm_model,
         "t_deployed": _nan_to_none(t_dep),
         "deployed_fraction": DEPLOYED_FRACTION,
         "t_coil_off": _nan_to_none(info[K.I_T_COILOFF]),
@@ -414,7 +435,7 @@ def build_result(
             f"t = {info[K.I_T_TENSION_MIN]:.4g} s; the straight-arm assumption is broken there"
         )
     if summary["hub_reversed"]:
-        warnings.append(f"hub reversal: omega_h changes sign at t = {info[K.I_T_REVERSAL]:.4g} s")
+        warnings.append(reversal_warning(control, info[K.I_T_REVERSAL], omega_min, summary))
     if summary["coiled_back"]:
         warnings.append(
             f"coil-back: the arms wind back onto the hub at t = {info[K.I_T_COILBACK]:.4g} s"
@@ -446,7 +467,7 @@ def build_result(
         "t_end": t_end,
     }
     return AnalyticalResult(
-        status=status,
+        code=status,
         message=message,
         series=series,
         summary=summary,
@@ -456,7 +477,7 @@ def build_result(
 
 
 def simulate_request(request: Mapping[str, Any]) -> AnalyticalResult:
-    """Run a request dict shaped as the REST body of design.md §5 (already validated)."""
+    """Run a request dict shaped as the REST body (docs/api.md; already validated)."""
     sys_d = dict(request["system"])
     ctl_d = dict(request["control"])
     sim = dict(request.get("simulation") or {})
@@ -473,4 +494,6 @@ def simulate_request(request: Mapping[str, Any]) -> AnalyticalResult:
         rtol=sim.get("rtol", DEFAULT_RTOL),
         flywheel_inertia=fly.get("inertia"),
         flywheel_omega_0=fly.get("omega_0"),
+        flywheel_omega_allowable=fly.get("omega_allowable"),
+        power_limit=fly.get("power_limit"),
     )
