@@ -281,9 +281,9 @@ def arms_model(p: FEParams) -> Model:
     straight = np.zeros((P, 3))  # the deployed arms: straight and radial
     for a in range(n):
         theta = ARM_ANGLE_0 + 2.0 * math.pi * a / n
-        q = np.arange(per_arm)
-        straight[a * per_arm : (a + 1) * per_arm, 0] = (r_h + q * hl) * math.cos(theta)
-        straight[a * per_arm : (a + 1) * per_arm, 1] = (r_h + q * hl) * math.sin(theta)
+        radius = r_h + np.arange(per_arm) * hl  # [m] of each node of the arm
+        straight[a * per_arm : (a + 1) * per_arm, 0] = radius * math.cos(theta)
+        straight[a * per_arm : (a + 1) * per_arm, 1] = radius * math.sin(theta)
     corners_a = np.array(corners, dtype=np.int64)
     mass[corners_a] += sysm.corner_mass
     return Model(
