@@ -110,7 +110,7 @@ class Settings(BaseSettings):
 
     # job queue (spinweb.jobs, docs/deploy.md)
     max_queued_jobs: int = Field(
-        100, ge=1, description="Most jobs waiting in the queue; more are refused with 422 [-]."
+        100, ge=1, description="Most jobs waiting in the queue; more are refused with 429 [-]."
     )
     max_fe_node_steps: float = Field(
         1.0e12,

@@ -143,6 +143,24 @@ def _bad(example, **changes):
     return data
 
 
+_LE = "{}: Input should be less than or equal to {:.0f}"
+_RANGES = [  # the physical ranges (docs/reliability.md): the field and its bound
+    ("simulate", _bad(FIG10_DROOP, system__arms=10**9), _LE.format("system.arms", 64)),
+    ("simulate", _bad(FIG10_DROOP, system__web_side=1e300), _LE.format("system.web_side", 1e4)),
+    (
+        "simulate",
+        _bad(FIG10_DROOP, control__torque_max=1e30),
+        _LE.format("control.torque_max", 1e7),
+    ),
+    ("budgets", _bad(BUDGET_EXAMPLE, omega_0=1e300), _LE.format("omega_0", 1000)),
+    (
+        "flywheel",
+        _bad(FLYWHEEL_EXAMPLE, material__ultimate_strength=1e300),
+        _LE.format("material.ultimate_strength", 1e12),
+    ),
+]
+
+
 @pytest.mark.parametrize(
     ("command", "data", "field"),
     [
@@ -157,6 +175,7 @@ def _bad(example, **changes):
         ("budgets", _bad(BUDGET_EXAMPLE, system__web_mass=-1), "system.web_mass:"),
         ("flywheel", _bad(FLYWHEEL_EXAMPLE, material__density=0), "material.density:"),
         ("flywheel", _bad(FLYWHEEL_EXAMPLE, radius=-0.4), "radius:"),
+        *_RANGES,
     ],
 )
 def test_bad_input_exit_2(tmp_path, capsys, command, data, field):
@@ -166,6 +185,16 @@ def test_bad_input_exit_2(tmp_path, capsys, command, data, field):
     assert f"error: {field}" in captured.err
     assert "Traceback" not in captured.err
     assert captured.out == "" and not out.exists()
+
+
+def test_every_bad_field_gets_its_line(tmp_path, capsys):
+    data = _bad(FIG10_DROOP, simulation__samples=10**9, system__web_side=1e12)
+    assert cli.main(["simulate", write(tmp_path, data)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert sorted(lines) == [
+        "error: simulation.samples: Input should be less than or equal to 100001",
+        "error: system.web_side: Input should be less than or equal to 10000",
+    ]
 
 
 def test_unreadable_and_malformed_files(tmp_path, capsys):

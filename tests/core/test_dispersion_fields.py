@@ -14,8 +14,10 @@ import typing
 import annotated_types as at
 import pytest
 
+from spinweb.core.analytical import LIMITS as ANALYTICAL_LIMITS
 from spinweb.core.dispersion import FieldLimits, Study
 from spinweb.core.dispersion.fields import catalogue
+from spinweb.core.limits import MAX_TORQUE, SYSTEM_LIMITS
 from spinweb.schemas.analytical import SimulationFlywheel, SimulationParams
 from spinweb.schemas.control import DroopControl, ScheduledControl, SpinUpControl
 from spinweb.schemas.system import SystemSpec
@@ -58,6 +60,17 @@ def model_limits(model, prefix: str) -> dict[str, FieldLimits]:
     return out
 
 
+# The physical ranges' bounds (core.limits, docs/reliability.md) are checked on each
+# member's request by the core; a study does not ask a distribution's tail to stay below them
+# (a normal of torque_max around 100 N m would need an upper bound at 1e7 N m otherwise).
+PHYSICAL_UPPER = {
+    *(f"system.{k}" for k in SYSTEM_LIMITS),
+    *(f"control.{k}" for k in ("torque_max", "off_time", "ramp_time", "torque")),
+    *(k for k in ANALYTICAL_LIMITS if k.startswith("flywheel.")),
+    "flywheel.radius",
+    "flywheel.safety_factor",
+}
+
 LAWS = {"droop": DroopControl, "spin_up": SpinUpControl, "scheduled": ScheduledControl}
 
 
@@ -72,6 +85,8 @@ def test_core_table_matches_the_rest_models(law):
     core = catalogue("analytical", {"control": {"law": law}})
     assert set(core) == set(models)
     for path, lim in models.items():
+        if path in PHYSICAL_UPPER:  # a range, not a rule: compare the rule (0 or more, ...)
+            lim = FieldLimits(lim.lower, lim.lower_inclusive) if lim.lower >= 0 else FieldLimits()
         mine = core[path].limits
         assert mine.tighter(lim) == mine, (path, mine, lim)  # never looser than the model
         if (law, path) not in CORE_ONLY:
@@ -102,11 +117,18 @@ def test_model_limits_passed_as_data_are_accepted_and_applied():
                     "lower": 0.4,
                     "upper": 1.0,
                 },
-                {"path": "control.torque", "distribution": "normal", "mean": 50, "std": 5},
+                {  # the models' range of the torque bounds it: a normal must be truncated
+                    "path": "control.torque",
+                    "distribution": "truncated_normal",
+                    "mean": 50,
+                    "std": 5,
+                    "lower": 0,
+                    "upper": 100,
+                },
             ],
             "members": 8,
         },
         limits=limits,
     )
     assert st.dispersed[0].limits == FieldLimits(0.0, False, 1.0, True)
-    assert st.dispersed[1].limits == FieldLimits()  # unbounded: a normal is fine there
+    assert st.dispersed[1].limits == FieldLimits(-MAX_TORQUE, True, MAX_TORQUE, True)

@@ -131,10 +131,9 @@ def test_result_serialises():
 def test_rates_beyond_the_limit_name_their_field():
     from spinweb.core.analytical import MAX_RATE
 
-    fast = Control("droop", torque_max=1.0, omega_max=2 * MAX_RATE)
-    with pytest.raises(InvalidInput) as info:
-        simulate(paper_system(), fast, t_end=1.0)  # omega_0 would default to omega_max
-    assert info.value.field == "control.omega_max"
+    with pytest.raises(InvalidInput) as info:  # the law's own range (core.limits)
+        Control("droop", torque_max=1.0, omega_max=2 * MAX_RATE)
+    assert info.value.field == "omega_max" and "at most 1000 rad/s" in info.value.rule
     with pytest.raises(InvalidInput) as info:
         simulate(paper_system(), Control("none"), t_end=1.0, omega_0=2 * MAX_RATE)
     assert info.value.field == "simulation.omega_0"

@@ -111,13 +111,14 @@ def test_fe_problem_size_limit_shows_the_estimate(local):
     assert f"{est['node_steps']:.3g}" in err["msg"]
 
 
-def test_queue_limit_refuses_with_422_naming_the_setting(local):
+def test_queue_limit_refuses_with_429_naming_the_setting(local):
     loc = local.make(max_queued_jobs=2)
     for _ in range(2):
         loc.submit("fe", fe_params())
     r = loc.client.post("/api/v1/jobs", json={"kind": "fe", "params": fe_params()})
-    assert r.status_code == 422
-    assert "SPINWEB_MAX_QUEUED_JOBS = 2" in r.json()["detail"][0]["msg"]
+    assert r.status_code == 429  # the client may retry the same body: not a 422
+    assert int(r.headers["retry-after"]) > 0
+    assert "SPINWEB_MAX_QUEUED_JOBS = 2" in r.json()["detail"]
     assert loc.store.count() == 2
 
 

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 from rel_helpers import DELETE, changed, client_for, small_settings
 
-from spinweb.schemas import BUDGET_EXAMPLE, FIG10_DROOP, SIZING_EXAMPLE
+from spinweb.schemas import BUDGET_EXAMPLE, FIG10_DROOP, FLYWHEEL_EXAMPLE, SIZING_EXAMPLE
 from spinweb.schemas.jobs import FE_JOB_EXAMPLE
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "reliability.md"
@@ -85,8 +85,22 @@ ROWS: list[Row] = [
         ["body", "simulation", "t_end"], json_body=changed(D, simulation__t_end=1e9)),
     Row("range", "`simulation.samples = 1`", SIM, 422, "Input should be greater than or equal to 2",
         ["body", "simulation", "samples"], json_body=changed(D, simulation__samples=1)),
-    Row("range", "`control.omega_max = 2000` (rates at most 1000 rad/s)", SIM, 422, "must be at most 1000 rad/s",
+    Row("range", "`control.omega_max = 2000` (rates at most 1000 rad/s)", SIM, 422, "Input should be less than or equal to 1000",
         ["body", "control", "omega_max"], json_body=changed(D, control__omega_max=2000)),
+    Row("range", "too many arms: `system.arms = 1000000000` (2 to 64)", SIM, 422, "Input should be less than or equal to 64",
+        ["body", "system", "arms"], json_body=changed(D, system__arms=10**9)),
+    Row("range", "derived quantities would overflow: `system.web_side = 1e300`", SIM, 422, "Input should be less than or equal to 10000",
+        ["body", "system", "web_side"], json_body=changed(D, system__web_side=1e300)),
+    Row("range", "beyond any design: `system.web_side = 1e12` (at most 10 km)", SIM, 422, "Input should be less than or equal to 10000",
+        ["body", "system", "web_side"], json_body=changed(D, system__web_side=1e12)),
+    Row("range", "beyond any motor: `control.torque_max = 1e30` (at most 1e7 N m)", SIM, 422, "Input should be less than or equal to 10000000",
+        ["body", "control", "torque_max"], json_body=changed(D, control__torque_max=1e30)),
+    Row("range", "flywheel disc denser than any material: `material.density = 1e300`", "/api/v1/flywheel", 422, "Input should be less than or equal to 100000",
+        ["body", "material", "density"], json_body=changed(FLYWHEEL_EXAMPLE, material__density=1e300)),
+    Row("range", "FE cable stiffer than any fibre: `params.cable.youngs_modulus = 1e20`", JOBS, 422, "Input should be less than or equal to 1000000000000",
+        ["body", "params", "cable", "youngs_modulus"], json_body=changed(FE_JOB_EXAMPLE, params__cable={"youngs_modulus": 1e20})),
+    Row("range", "several bad fields: `simulation.samples = 1e9` and `system.web_side = 1e12` (each gets its error)", SIM, 422, "Input should be less than or equal to 10000",
+        ["body", "system", "web_side"], json_body=changed(D, simulation__samples=10**9, system__web_side=1e12)),
     Row("range", "`SPINWEB_MAX_T_END = 50`, `simulation.t_end = 300`", SIM, 422, "Input should be less than or equal to 50",
         ["body", "simulation", "t_end"], json_body=D, settings={"max_t_end": 50.0}),
     # --- non-finite numbers ---
@@ -161,8 +175,8 @@ ROWS: list[Row] = [
         json_body=changed(FE_JOB_EXAMPLE, params__contact_friction=-0.1)),
     Row("jobs", "sizing params missing `system`", JOBS, 422, "Field required", ["body", "params", "system"],
         json_body={"kind": "sizing", "params": changed(SIZING_EXAMPLE, system=DELETE)}),
-    Row("jobs", "queue full (`SPINWEB_MAX_QUEUED_JOBS = 1`, one waiting)", JOBS, 422, "the queue is full: 1 jobs are waiting, the limit SPINWEB_MAX_QUEUED_JOBS = 1; try again when some have started",
-        ["body"], json_body=FE_JOB_EXAMPLE, settings={"max_queued_jobs": 1, "_submit": True}),
+    Row("jobs", "queue full (`SPINWEB_MAX_QUEUED_JOBS = 1`, one waiting; `Retry-After: 30`)", JOBS, 429, "the queue is full: 1 jobs are waiting, the limit SPINWEB_MAX_QUEUED_JOBS = 1; try again when some have started",
+        None, json_body=FE_JOB_EXAMPLE, settings={"max_queued_jobs": 1, "_submit": True}),
     Row("jobs", "unknown job id", "/api/v1/jobs/no-such-job", 404, "no job with id 'no-such-job'", method="GET"),
     Row("jobs", "result of a job still queued", f"/api/v1/jobs/{JOB}/result", 409, "job {job} is queued; its result is there once it has finished",
         method="GET"),
@@ -219,6 +233,38 @@ def test_bad_input_row(row: Row, tmp_path):
     loc, msg = _answer(r)
     assert loc == row.loc
     assert msg == row.msg.replace(JOB, path.split("/")[-2] if JOB in row.path else JOB)
+
+
+def test_every_bad_field_is_reported_not_only_the_first(tmp_path):
+    """The table shows the first error; the answer has one per bad field: the schema's
+    ranges all at once, and (once the fields are valid) the settings' limits and the rules
+    across fields together (service.errors.Problems)."""
+    body = changed(D, simulation__samples=10**9, system__web_side=1e12, control__torque_max=1e30)
+    with client_for(small_settings(tmp_path)) as client:
+        r = client.post(SIM, json=body)
+        assert r.status_code == 422
+        locs = {tuple(e["loc"]) for e in r.json()["detail"]}
+        assert locs == {
+            ("body", "simulation", "samples"),
+            ("body", "system", "web_side"),
+            ("body", "control", "torque_max"),
+        }
+        # valid fields, three rules broken: two settings' limits (samples <= 101 and
+        # t_end <= 50 here) and r_h < H
+        r = client.post(SIM, json=changed(D, simulation__t_end=300.0, system__hub_radius=60.0))
+        assert r.status_code == 422, r.text
+        errors = {tuple(e["loc"]): e["msg"] for e in r.json()["detail"]}
+        assert errors == {
+            ("body", "simulation", "samples"): "Input should be less than or equal to 101",
+            ("body", "simulation", "t_end"): "Input should be less than or equal to 50",
+            ("body", "system", "hub_radius"): "hub radius r_h = 60 m must be smaller than the "
+            "arm length H = 50 m",
+        }
+        # a sizing grid over the synchronous limit (1 cell here) with a radius beyond H
+        r = client.post(SIZING, json=changed(SIZING_EXAMPLE, hub_radius=[1.0, 60.0]))
+        assert r.status_code == 422, r.text
+        locs = [e["loc"] for e in r.json()["detail"]]
+        assert locs == [["body", "omega_max"], ["body", "hub_radius", 1]]
 
 
 def _cell(text: str) -> str:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import finite
+from .limits import BUDGET_RATE
 from .result import Result, Status, fields_table
 from .system import System
 
@@ -83,7 +83,7 @@ class Budget(Result):
 
 def free_deployment(system: System, omega_0: float) -> Budget:
     """Budgets of a deployment with no torque from ``omega_0`` [rad/s] (Eqs. 1-4)."""
-    omega_0 = finite("omega_0", omega_0)
+    omega_0 = BUDGET_RATE.check("omega_0", omega_0)
     J0 = inertia_initial(system)
     J1 = inertia_final(system)
     ratio = J0 / J1

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidInput, finite, positive
+from .limits import CONTROL_LIMITS
 
 LAWS = ("none", "droop", "spin_up", "scheduled", "table")
 TABLE_VARIABLES = ("time", "arm_length")
@@ -110,25 +111,28 @@ class Control:
                 raise InvalidInput(name, f"is required for the {self.law!r} law")
             return finite(name, value)
 
+        def within(name: str, value: float) -> float:  # CONTROL_LIMITS: the upper bounds
+            return CONTROL_LIMITS[name].check(name, value)
+
         if self.law == "droop":
             tm = need("torque_max")
             if tm < 0.0:
                 raise InvalidInput("torque_max", "must be 0 or greater")
-            set_(self, "torque_max", tm)
-            set_(self, "omega_max", positive("omega_max", need("omega_max")))
+            set_(self, "torque_max", within("torque_max", tm))
+            set_(self, "omega_max", within("omega_max", positive("omega_max", need("omega_max"))))
             if self.off_time is not None:
                 off = finite("off_time", self.off_time)
                 if off < 0.0:
                     raise InvalidInput("off_time", "must be 0 or greater")
-                set_(self, "off_time", off)
+                set_(self, "off_time", within("off_time", off))
         elif self.law == "spin_up":
             om = need("omega_max")
             if om < 0.0:
                 raise InvalidInput("omega_max", "must be 0 or greater")
-            set_(self, "omega_max", om)
-            set_(self, "ramp_time", positive("ramp_time", need("ramp_time")))
+            set_(self, "omega_max", within("omega_max", om))
+            set_(self, "ramp_time", within("ramp_time", positive("ramp_time", need("ramp_time"))))
         elif self.law == "scheduled":
-            set_(self, "torque", need("torque"))
+            set_(self, "torque", within("torque", need("torque")))
             frac = need("until_fraction")
             if not 0.0 < frac <= 1.0:
                 raise InvalidInput("until_fraction", "must be in (0, 1]")
@@ -154,11 +158,13 @@ class Control:
         for i in range(1, len(knots)):
             if not knots[i] > knots[i - 1]:
                 raise InvalidInput(f"knots[{i}]", f"must be greater than knots[{i - 1}]")
+        for i, m in enumerate(torques):
+            CONTROL_LIMITS["torque"].check(f"knot_torques[{i}]", m)
         if self.torque_max is not None:
             tm = finite("torque_max", self.torque_max)
             if tm < 0.0:
                 raise InvalidInput("torque_max", "must be 0 or greater")
-            set_(self, "torque_max", tm)
+            set_(self, "torque_max", CONTROL_LIMITS["torque_max"].check("torque_max", tm))
             for i, m in enumerate(torques):
                 if abs(m) > tm:
                     raise InvalidInput(

@@ -12,7 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import InvalidInput, finite, positive
+from .errors import positive
+from .limits import FLYWHEEL_LIMITS
 from .result import Result, Status, fields_table
 
 
@@ -27,17 +28,10 @@ class Material:
     poisson_ratio: float
     ultimate_strength: float
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "density", positive("material.density", self.density))
-        nu = finite("material.poisson_ratio", self.poisson_ratio)
-        if not -1.0 < nu < 0.5:
-            raise InvalidInput("material.poisson_ratio", "must be in (-1, 0.5)")
-        object.__setattr__(self, "poisson_ratio", nu)
-        object.__setattr__(
-            self,
-            "ultimate_strength",
-            positive("material.ultimate_strength", self.ultimate_strength),
-        )
+    def __post_init__(self) -> None:  # the ranges: core.limits.FLYWHEEL_LIMITS
+        for name in ("density", "poisson_ratio", "ultimate_strength"):
+            key = f"material.{name}"
+            object.__setattr__(self, name, FLYWHEEL_LIMITS[key].check(key, getattr(self, name)))
 
 
 TI_6AL_4V = Material(density=4450.0, poisson_ratio=0.33, ultimate_strength=900e6)
@@ -45,8 +39,8 @@ TI_6AL_4V = Material(density=4450.0, poisson_ratio=0.33, ultimate_strength=900e6
 
 def omega_allowable(material: Material, radius: float, safety_factor: float = 1.0) -> float:
     """Largest disc spin [rad/s] at stress ``sigma / SF`` (Eq. 9)."""
-    r_f = positive("radius", radius)
-    sf = positive("safety_factor", safety_factor)
+    r_f = FLYWHEEL_LIMITS["radius"].check("radius", radius)
+    sf = FLYWHEEL_LIMITS["safety_factor"].check("safety_factor", safety_factor)
     sigma = material.ultimate_strength / sf
     return math.sqrt(4.0 * sigma / ((3.0 + material.poisson_ratio) * material.density)) / r_f
 
@@ -142,13 +136,13 @@ def size(
 
     ``thickness=None`` evaluates the least thickness.
     """
-    r_f = positive("radius", radius)
-    sf = positive("safety_factor", safety_factor)
+    r_f = FLYWHEEL_LIMITS["radius"].check("radius", radius)
+    sf = FLYWHEEL_LIMITS["safety_factor"].check("safety_factor", safety_factor)
     J_s1 = positive("inertia_web", inertia_web)
-    w_web = positive("omega_web_final", omega_web)
+    w_web = FLYWHEEL_LIMITS["omega_web_final"].check("omega_web_final", omega_web)
     w_max = omega_allowable(material, r_f, sf)
     t_min = thickness_min(material, r_f, sf, J_s1, w_web)
-    t = t_min if thickness is None else positive("thickness", thickness)
+    t = t_min if thickness is None else FLYWHEEL_LIMITS["thickness"].check("thickness", thickness)
     J_f = disc_inertia(material, r_f, t)
     w_req = omega_required(J_s1, w_web, J_f)
     return FlywheelDesign(

@@ -28,8 +28,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .budgets import inertia_final
-from .errors import InvalidInput, positive
+from .errors import InvalidInput
 from .flywheel import Material, disc_mass, omega_allowable, thickness_min
+from .limits import FLYWHEEL_LIMITS, MISSION_LIMITS
 from .result import Result, Status, records_csv
 from .sizing import (
     CELL_UNITS,
@@ -83,16 +84,15 @@ class Mission:
     rank_by: str = "energy_hub"
 
     def __post_init__(self) -> None:
-        positive("t_deployed_max", self.t_deployed_max)
-        if self.t_deployed_min < 0.0 or self.t_deployed_min >= self.t_deployed_max:
+        for name in ("t_deployed_max", "t_deployed_min", "omega_web_final"):  # MISSION_LIMITS
+            MISSION_LIMITS[name].check(name, getattr(self, name))
+        if self.t_deployed_min >= self.t_deployed_max:
             raise InvalidInput("t_deployed_min", "must be in [0, t_deployed_max)")
-        positive("omega_web_final", self.omega_web_final)
-        positive("flywheel_radius", self.flywheel_radius)
-        positive("safety_factor", self.safety_factor)
-        if self.torque_limit is not None:
-            positive("torque_limit", self.torque_limit)
-        if self.power_limit is not None:
-            positive("power_limit", self.power_limit)
+        FLYWHEEL_LIMITS["radius"].check("flywheel_radius", self.flywheel_radius)
+        FLYWHEEL_LIMITS["safety_factor"].check("safety_factor", self.safety_factor)
+        for name in ("torque_limit", "power_limit"):
+            if getattr(self, name) is not None:
+                MISSION_LIMITS[name].check(name, getattr(self, name))
         if self.rank_by not in RANK_BY:
             raise InvalidInput("rank_by", f"must be one of {', '.join(RANK_BY)}")
 

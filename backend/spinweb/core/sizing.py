@@ -41,6 +41,7 @@ from .budgets import inertia_final, inertia_initial
 from .control import Control
 from .errors import InvalidInput, finite, positive
 from .flywheel import Material, omega_allowable
+from .limits import FLYWHEEL_LIMITS
 from .result import Result, Status, records_csv
 from .sizing_kernels import (
     R_E_HUB,
@@ -117,16 +118,16 @@ class FlywheelSpec:
 
     def __post_init__(self) -> None:
         if self.inertia is not None:
-            object.__setattr__(self, "inertia", positive("flywheel.inertia", self.inertia))
+            inertia = FLYWHEEL_LIMITS["inertia"].check("flywheel.inertia", self.inertia)
+            object.__setattr__(self, "inertia", inertia)
             return
         if self.material is None or self.radius is None or self.omega_web_final is None:
             raise InvalidInput(
                 "flywheel",
                 "needs either inertia, or material, radius and omega_web_final",
             )
-        positive("flywheel.radius", self.radius)
-        positive("flywheel.safety_factor", self.safety_factor)
-        positive("flywheel.omega_web_final", self.omega_web_final)
+        for name in ("radius", "safety_factor", "omega_web_final"):  # core.limits
+            FLYWHEEL_LIMITS[name].check(f"flywheel.{name}", getattr(self, name))
 
     def inertia_for(self, system: System) -> float:
         """J_f [kg m^2] for this system."""

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .errors import InvalidInput, non_negative, positive
+from .errors import InvalidInput
+from .limits import SYSTEM_LIMITS
 
 ARM_MODELS = ("paper", "lagrange")
 DEFAULT_ARM_MODEL = "lagrange"
@@ -45,6 +46,8 @@ class System:
         ``m_c`` [kg] at each arm tip, > 0.
     arms : int
         ``n``, number of arms, >= 2.
+
+    Each number's range (upper bounds included) is :data:`~spinweb.core.limits.SYSTEM_LIMITS`.
     hub_inertia : float or None
         ``J_h`` [kg m^2]; ``None`` means a uniform disc, ``m_h r_h^2 / 2``.
     arm_length : float or None
@@ -76,22 +79,12 @@ class System:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "hub_mass", positive("hub_mass", self.hub_mass))
-        set_(self, "hub_radius", positive("hub_radius", self.hub_radius))
-        set_(self, "web_side", positive("web_side", self.web_side))
-        set_(self, "web_mass", non_negative("web_mass", self.web_mass))
-        set_(self, "corner_mass", positive("corner_mass", self.corner_mass))
-        if isinstance(self.arms, bool) or not isinstance(self.arms, int | float):
-            raise InvalidInput("arms", "must be an integer")
-        if float(self.arms) != int(self.arms):
-            raise InvalidInput("arms", "must be an integer")
-        if int(self.arms) < 2:
-            raise InvalidInput("arms", "must be at least 2")
-        set_(self, "arms", int(self.arms))
-        if self.hub_inertia is not None:
-            set_(self, "hub_inertia", positive("hub_inertia", self.hub_inertia))
-        if self.arm_length is not None:
-            set_(self, "arm_length", positive("arm_length", self.arm_length))
+        for name in ("hub_mass", "hub_radius", "web_side", "web_mass", "corner_mass"):
+            set_(self, name, SYSTEM_LIMITS[name].check(name, getattr(self, name)))
+        set_(self, "arms", SYSTEM_LIMITS["arms"].check_int("arms", self.arms))
+        for name in ("hub_inertia", "arm_length"):
+            if getattr(self, name) is not None:
+                set_(self, name, SYSTEM_LIMITS[name].check(name, getattr(self, name)))
         if self.arm_model not in ARM_MODELS:
             raise InvalidInput("arm_model", f"must be one of {', '.join(ARM_MODELS)}")
         set_(self, "coiled_mass_on_hub", bool(self.coiled_mass_on_hub))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import ConfigDict, Field, model_validator
 
 from spinweb.core.analytical import DEFAULT_RTOL, LIMITS, MAX_RATE
+from spinweb.core.limits import FLYWHEEL_LIMITS
 
 from .common import (
     MAX_SAMPLES,
@@ -62,13 +63,16 @@ class SimulationFlywheel(RequestModel):
 
     inertia: Number = Field(
         **LIMITS["flywheel.inertia"].bounds(),
-        description="Flywheel moment of inertia J_f [kg m^2], > 0.",
+        description="Flywheel moment of inertia J_f [kg m^2], "
+        f"{LIMITS['flywheel.inertia'].text()}.",
         examples=[6.26],
     )
     omega_0: Number | None = Field(
         None,
+        **LIMITS["flywheel.omega_0"].bounds(),
         description=(
-            "Initial flywheel rate omega_f0 [rad/s]; null: zero total angular momentum, "
+            f"Initial flywheel rate omega_f0 [rad/s], {LIMITS['flywheel.omega_0'].text()}; "
+            "null: zero total angular momentum, "
             "J_f omega_f0 = -J_s0 omega_0 (Eq. 3)."
         ),
     )
@@ -76,7 +80,8 @@ class SimulationFlywheel(RequestModel):
         None,
         **LIMITS["flywheel.omega_allowable"].bounds(),
         description=(
-            "The disc's allowable rate omega_f,max [rad/s], > 0 (its burst rate over the "
+            f"The disc's allowable rate omega_f,max [rad/s], "
+            f"{LIMITS['flywheel.omega_allowable'].text()} (its burst rate over the "
             "safety factor): a warning when |omega_f| exceeds it. Or give material and radius "
             "instead; null with neither: not checked."
         ),
@@ -86,16 +91,22 @@ class SimulationFlywheel(RequestModel):
         description="Disc material: with radius and safety_factor, omega_f,max from Eq. 9.",
     )
     radius: Number | None = Field(
-        None, gt=0, description="Disc radius r_f [m], > 0 (with material)."
+        None,
+        **FLYWHEEL_LIMITS["radius"].bounds(),
+        description=f"Disc radius r_f [m], {FLYWHEEL_LIMITS['radius'].text()} (with material).",
     )
     safety_factor: Number = Field(
-        1.0, ge=1, description="Stress safety factor SF of Eq. 9 [-], >= 1 (with material)."
+        1.0,
+        **FLYWHEEL_LIMITS["safety_factor"].bounds(),
+        description="Stress safety factor SF of Eq. 9 [-], "
+        f"{FLYWHEEL_LIMITS['safety_factor'].text()} (with material).",
     )
     power_limit: Number | None = Field(
         None,
         **LIMITS["flywheel.power_limit"].bounds(),
         description=(
-            "The motor's power limit [W], > 0: a warning when the motor power "
+            f"The motor's power limit [W], {LIMITS['flywheel.power_limit'].text()}: a warning "
+            "when the motor power "
             "|M (omega_h - omega_f)| exceeds it; null: not checked."
         ),
     )

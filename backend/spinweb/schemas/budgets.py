@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.limits import BUDGET_RATE
+
 from .common import Number, RequestModel, ResultModel
 from .system import BUDGET_SYSTEM, SystemSpec
 
@@ -16,7 +18,9 @@ class BudgetsRequest(RequestModel):
 
     system: SystemSpec = Field(description="The hub-web system (SI units).")
     omega_0: Number = Field(
-        ge=0, description="Spin rate of the stowed system omega_s0 [rad/s], >= 0.", examples=[12.6]
+        **BUDGET_RATE.bounds(),
+        description=f"Spin rate of the stowed system omega_s0 [rad/s], {BUDGET_RATE.text()}.",
+        examples=[12.6],
     )
 
     model_config = ConfigDict(json_schema_extra={"examples": [BUDGET_EXAMPLE]})

@@ -10,7 +10,11 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.limits import CONTROL_LIMITS
+
 from .common import PI_10, Number, RequestModel
+
+_L = CONTROL_LIMITS  # the range of each input, the core's (docs/reliability.md)
 
 LAWS = ("none", "droop", "spin_up", "scheduled")
 
@@ -36,13 +40,20 @@ class DroopControl(_ControlBase):
 
     law: Literal["droop"] = Field(description="Control law [-]: 'droop'.")
     torque_max: Number = Field(
-        ge=0, description="Stall torque M_max [N m], >= 0.", examples=[126.0]
+        **_L["torque_max"].bounds(),
+        description=f"Stall torque M_max [N m], {_L['torque_max'].text()}.",
+        examples=[126.0],
     )
     omega_max: Number = Field(
-        gt=0, description="No-load hub rate omega_max [rad/s], > 0.", examples=[PI_10]
+        gt=0,
+        le=_L["omega_max"].le,
+        description=f"No-load hub rate omega_max [rad/s], > 0 and <= {_L['omega_max'].le:g}.",
+        examples=[PI_10],
     )
     off_time: Number | None = Field(
-        None, ge=0, description="Time after which the torque is 0 [s], >= 0; null: never."
+        None,
+        **_L["off_time"].bounds(),
+        description=f"Time after which the torque is 0 [s], {_L['off_time'].text()}; null: never.",
     )
 
     model_config = ConfigDict(
@@ -55,10 +66,14 @@ class SpinUpControl(_ControlBase):
 
     law: Literal["spin_up"] = Field(description="Control law [-]: 'spin_up'.")
     omega_max: Number = Field(
-        ge=0, description="Final hub rate omega_max [rad/s], >= 0.", examples=[PI_10]
+        **_L["omega_max"].bounds(),
+        description=f"Final hub rate omega_max [rad/s], {_L['omega_max'].text()}.",
+        examples=[PI_10],
     )
     ramp_time: Number = Field(
-        gt=0, description="Duration of the linear ramp [s], > 0.", examples=[75.0]
+        **_L["ramp_time"].bounds(),
+        description=f"Duration of the linear ramp [s], {_L['ramp_time'].text()}.",
+        examples=[75.0],
     )
 
     model_config = ConfigDict(
@@ -70,7 +85,11 @@ class ScheduledControl(_ControlBase):
     """Constant torque until L first reaches ``until_fraction`` H, then 0 (two-step)."""
 
     law: Literal["scheduled"] = Field(description="Control law [-]: 'scheduled'.")
-    torque: Number = Field(description="Constant hub torque [N m].", examples=[50.0])
+    torque: Number = Field(
+        **_L["torque"].bounds(),
+        description=f"Constant hub torque [N m], {_L['torque'].text()}.",
+        examples=[50.0],
+    )
     until_fraction: Number = Field(
         gt=0,
         le=1,

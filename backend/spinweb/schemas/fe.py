@@ -41,7 +41,8 @@ class FESimulation(RequestModel):
     omega_0: Number | None = Field(
         None,
         **_range("simulation.omega_0"),
-        description="Initial rigid spin of hub and folded web [rad/s], >= 0; null: "
+        description="Initial rigid spin of hub and folded web [rad/s], "
+        f"{_L['simulation.omega_0'].text()}; null: "
         "omega_max for 'droop', 0 for 'spin_up', required for the other laws.",
     )
     initial_length: Number | None = Field(
@@ -63,12 +64,12 @@ class CableSpec(RequestModel):
     youngs_modulus: Number = Field(
         _D["cable"]["youngs_modulus"],
         **_range("cable.youngs_modulus"),
-        description="Young's modulus E [Pa], > 0 (Zylon: 180e9).",
+        description=f"Young's modulus E [Pa], {_L['cable.youngs_modulus'].text()} (Zylon: 180e9).",
     )
     density: Number = Field(
         _D["cable"]["density"],
         **_range("cable.density"),
-        description="Density rho [kg/m^3], > 0 (Zylon: 1540).",
+        description=f"Density rho [kg/m^3], {_L['cable.density'].text()} (Zylon: 1540).",
     )
 
 

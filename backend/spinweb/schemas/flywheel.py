@@ -6,11 +6,15 @@ import math
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.limits import FLYWHEEL_LIMITS
+
 from .common import Number, RequestModel, ResultModel
 from .system import BUDGET_SYSTEM, SystemSpec
 
 TI_6AL_4V = {"density": 4450.0, "poisson_ratio": 0.33, "ultimate_strength": 900e6}
 """Ti-6Al-4V, the paper's flywheel material."""
+
+_F = FLYWHEEL_LIMITS  # the range of each input, the core's (docs/reliability.md)
 
 FLYWHEEL_EXAMPLE = {
     "system": BUDGET_SYSTEM,
@@ -26,12 +30,20 @@ FLYWHEEL_EXAMPLE = {
 class MaterialSpec(RequestModel):
     """Isotropic flywheel material."""
 
-    density: Number = Field(gt=0, description="Density rho [kg/m^3], > 0.", examples=[4450.0])
+    density: Number = Field(
+        **_F["material.density"].bounds(),
+        description=f"Density rho [kg/m^3], {_F['material.density'].text()}.",
+        examples=[4450.0],
+    )
     poisson_ratio: Number = Field(
-        gt=-1, lt=0.5, description="Poisson's ratio nu [-], in (-1, 0.5).", examples=[0.33]
+        **_F["material.poisson_ratio"].bounds(),
+        description="Poisson's ratio nu [-], in (-1, 0.5).",
+        examples=[0.33],
     )
     ultimate_strength: Number = Field(
-        gt=0, description="Ultimate strength sigma [Pa], > 0.", examples=[900e6]
+        **_F["material.ultimate_strength"].bounds(),
+        description=f"Ultimate strength sigma [Pa], {_F['material.ultimate_strength'].text()}.",
+        examples=[900e6],
     )
 
     model_config = ConfigDict(json_schema_extra={"examples": [TI_6AL_4V]})
@@ -49,18 +61,27 @@ class FlywheelRequest(RequestModel):
     system: SystemSpec = Field(description="The hub-web system; its J_s1 (Eq. 4) is used.")
     material: MaterialSpec = Field(description="Disc material.")
     safety_factor: Number = Field(
-        1.0, ge=1, description="Stress safety factor SF [-], >= 1.", examples=[1.3]
+        1.0,
+        **_F["safety_factor"].bounds(),
+        description=f"Stress safety factor SF [-], {_F['safety_factor'].text()}.",
+        examples=[1.3],
     )
-    radius: Number = Field(gt=0, description="Disc radius r_f [m], > 0.", examples=[0.4])
+    radius: Number = Field(
+        **_F["radius"].bounds(),
+        description=f"Disc radius r_f [m], {_F['radius'].text()}.",
+        examples=[0.4],
+    )
     thickness: Number | None = Field(
         None,
-        gt=0,
-        description="Disc thickness t [m], > 0; null: the least thickness t_min.",
+        **_F["thickness"].bounds(),
+        description=f"Disc thickness t [m], {_F['thickness'].text()}; null: the least "
+        "thickness t_min.",
         examples=[0.035],
     )
     omega_web_final: Number = Field(
-        gt=0,
-        description="Final spin rate of the deployed web omega_s1 [rad/s], > 0.",
+        **_F["omega_web_final"].bounds(),
+        description="Final spin rate of the deployed web omega_s1 [rad/s], "
+        f"{_F['omega_web_final'].text()}.",
         examples=[FLYWHEEL_EXAMPLE["omega_web_final"]],
     )
 

@@ -11,19 +11,17 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field, model_validator
 
+from spinweb.core.limits import FLYWHEEL_LIMITS, MAX_HUB_RADIUS, MAX_RATE, MISSION_LIMITS
+
 from .common import Number, RequestModel, ResultModel
 from .flywheel import TI_6AL_4V, MaterialSpec
 from .system import PAPER_FIGURE_SYSTEM, PAPER_SYSTEM, SystemSpec
 
-try:
-    from spinweb.core.analytical import MAX_RATE
-except ImportError:  # pragma: no cover
-    MAX_RATE = 1.0e3
-
+_F, _M = FLYWHEEL_LIMITS, MISSION_LIMITS  # the ranges, the core's (docs/reliability.md)
 MAX_AXIS = 200  # values per grid axis at most (a job may hold 200 x 200 cells)
 
 GridRate = Annotated[float, Field(strict=True, gt=0, le=MAX_RATE)]
-GridRadius = Annotated[float, Field(strict=True, gt=0)]
+GridRadius = Annotated[float, Field(strict=True, gt=0, le=MAX_HUB_RADIUS)]
 
 SIZING_EXAMPLE = {
     "system": PAPER_FIGURE_SYSTEM,
@@ -82,15 +80,24 @@ class SizingFlywheel(RequestModel):
 
     inertia: Number | None = Field(
         None,
-        gt=0,
-        description="Flywheel inertia J_f [kg m^2], > 0; null: the least disc of `material` "
+        **_F["inertia"].bounds(),
+        description=f"Flywheel inertia J_f [kg m^2], {_F['inertia'].text()}; null: the least "
+        "disc of `material` "
         "and `radius` holding J_s1 omega_web_final (Eq. 8 at the rate of Eq. 9).",
     )
     material: MaterialSpec | None = Field(None, description="Disc material (when sized).")
-    radius: Number | None = Field(None, gt=0, description="Disc radius r_f [m], > 0.")
-    safety_factor: Number = Field(1.0, ge=1, description="Stress safety factor [-], >= 1.")
+    radius: Number | None = Field(
+        None, **_F["radius"].bounds(), description=f"Disc radius r_f [m], {_F['radius'].text()}."
+    )
+    safety_factor: Number = Field(
+        1.0,
+        **_F["safety_factor"].bounds(),
+        description=f"Stress safety factor [-], {_F['safety_factor'].text()}.",
+    )
     omega_web_final: Number | None = Field(
-        None, gt=0, description="Final web rate that sizes the disc [rad/s], > 0."
+        None,
+        **_F["omega_web_final"].bounds(),
+        description=f"Final web rate that sizes the disc [rad/s], {_F['omega_web_final'].text()}.",
     )
 
     @model_validator(mode="after")
@@ -116,7 +123,7 @@ def _grid_field(name: str, unit: str, upper: float | None) -> object:
 class _GridRequest(RequestModel):
     system: SystemSpec = Field(description="The other data; each cell replaces hub_radius.")
     omega_max: list[GridRate] = _grid_field("omega_max (= omega_0)", "rad/s", MAX_RATE)  # type: ignore[assignment]
-    hub_radius: list[GridRadius] = _grid_field("the hub radius r_h", "m", None)  # type: ignore[assignment]
+    hub_radius: list[GridRadius] = _grid_field("the hub radius r_h", "m", MAX_HUB_RADIUS)  # type: ignore[assignment]
     criteria: CriteriaSpec = Field(
         default_factory=CriteriaSpec, description="Success criteria (docs/sizing.md)."
     )
@@ -186,18 +193,31 @@ class SizingResult(ResultModel):
 class Requirements(RequestModel):
     """What the mission demands (SI)."""
 
-    t_deployed_max: Number = Field(gt=0, description="Latest acceptable t_1 [s], > 0.")
-    t_deployed_min: Number = Field(0.0, ge=0, description="Earliest acceptable t_1 [s], >= 0.")
+    t_deployed_max: Number = Field(
+        **_M["t_deployed_max"].bounds(),
+        description=f"Latest acceptable t_1 [s], {_M['t_deployed_max'].text()}.",
+    )
+    t_deployed_min: Number = Field(
+        0.0,
+        **_M["t_deployed_min"].bounds(),
+        description=f"Earliest acceptable t_1 [s], {_M['t_deployed_min'].text()}.",
+    )
     torque_limit: Number | None = Field(
-        None, gt=0, description="Largest hub torque of the motor [N m]; null: no limit."
+        None,
+        **_M["torque_limit"].bounds(),
+        description="Largest hub torque of the motor [N m], "
+        f"{_M['torque_limit'].text()}; null: no limit.",
     )
     power_limit: Number | None = Field(
         None,
-        gt=0,
-        description="Largest motor power |M (omega_h - omega_f)| [W]; null: no limit.",
+        **_M["power_limit"].bounds(),
+        description="Largest motor power |M (omega_h - omega_f)| [W], "
+        f"{_M['power_limit'].text()}; null: no limit.",
     )
     omega_web_final: Number = Field(
-        gt=0, description="Final web spin rate omega_s1 [rad/s] (sizes the flywheel, Eq. 8)."
+        **_M["omega_web_final"].bounds(),
+        description="Final web spin rate omega_s1 [rad/s], "
+        f"{_M['omega_web_final'].text()} (sizes the flywheel, Eq. 8).",
     )
     rank_by: Literal["energy_hub", "energy_motor"] = Field(
         "energy_hub", description="Energy that the recommended design minimises [-]."
@@ -208,8 +228,14 @@ class MissionFlywheel(RequestModel):
     """The flywheel's material and size; each candidate gets its least thickness."""
 
     material: MaterialSpec = Field(description="Disc material.")
-    radius: Number = Field(gt=0, description="Disc radius r_f [m], > 0.")
-    safety_factor: Number = Field(1.0, ge=1, description="Stress safety factor [-], >= 1.")
+    radius: Number = Field(
+        **_F["radius"].bounds(), description=f"Disc radius r_f [m], {_F['radius'].text()}."
+    )
+    safety_factor: Number = Field(
+        1.0,
+        **_F["safety_factor"].bounds(),
+        description=f"Stress safety factor [-], {_F['safety_factor'].text()}.",
+    )
 
 
 class MissionRequest(_GridRequest):

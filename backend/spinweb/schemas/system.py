@@ -6,7 +6,11 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.limits import MAX_ARMS, SYSTEM_LIMITS
+
 from .common import Integer, Number, RequestModel
+
+_L = SYSTEM_LIMITS  # the range of each input, the core's (docs/reliability.md)
 
 PAPER_SYSTEM = {
     "hub_mass": 100.0,
@@ -35,34 +39,50 @@ budgets and the flywheel do not depend on the arm model)."""
 class SystemSpec(RequestModel):
     """Hub, folded web and corner masses (SI units). Rule across fields: r_h < H."""
 
-    hub_mass: Number = Field(gt=0, description="Hub mass m_h [kg], > 0.", examples=[100.0])
+    hub_mass: Number = Field(
+        **_L["hub_mass"].bounds(),
+        description=f"Hub mass m_h [kg], {_L['hub_mass'].text()}.",
+        examples=[100.0],
+    )
     hub_radius: Number = Field(
-        gt=0,
-        description="Hub radius r_h [m], > 0 and smaller than the arm length H.",
+        **_L["hub_radius"].bounds(),
+        description=f"Hub radius r_h [m], {_L['hub_radius'].text()}, smaller than the arm "
+        "length H.",
         examples=[6.3],
     )
     hub_inertia: Number | None = Field(
         None,
-        gt=0,
-        description="Hub moment of inertia J_h [kg m^2], > 0; null: a uniform disc, m_h r_h^2 / 2.",
+        **_L["hub_inertia"].bounds(),
+        description=f"Hub moment of inertia J_h [kg m^2], {_L['hub_inertia'].text()}; null: a "
+        "uniform disc, m_h r_h^2 / 2.",
         examples=[None],
     )
     web_side: Number = Field(
-        gt=0, description="Side S of the square web [m], > 0.", examples=[100.0]
+        **_L["web_side"].bounds(),
+        description=f"Side S of the square web [m], {_L['web_side'].text()}.",
+        examples=[100.0],
     )
     web_mass: Number = Field(
-        ge=0,
-        description="Web mass m_w [kg], >= 0 (0 is the point-mass limit, the classic yo-yo).",
+        **_L["web_mass"].bounds(),
+        description=f"Web mass m_w [kg], {_L['web_mass'].text()} (0 is the point-mass limit, "
+        "the classic yo-yo).",
         examples=[122.0],
     )
     corner_mass: Number = Field(
-        gt=0, description="Mass m_c at each arm tip (web corner) [kg], > 0.", examples=[1.0]
+        **_L["corner_mass"].bounds(),
+        description=f"Mass m_c at each arm tip (web corner) [kg], {_L['corner_mass'].text()}.",
+        examples=[1.0],
     )
-    arms: Integer = Field(4, ge=2, description="Number of arms n [-], >= 2.", examples=[4])
+    arms: Integer = Field(
+        4,
+        **_L["arms"].bounds(),
+        description=f"Number of arms n [-], 2 to {MAX_ARMS} (the FE web: 4).",
+        examples=[4],
+    )
     arm_length: Number | None = Field(
         None,
-        gt=0,
-        description="Deployed arm length H [m], > r_h; null: S / 2.",
+        **_L["arm_length"].bounds(),
+        description=f"Deployed arm length H [m], {_L['arm_length'].text()}, > r_h; null: S / 2.",
         examples=[None],
     )
     coiled_mass_on_hub: bool = Field(

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-from spinweb.core.analytical import AnalyticalResult
+from spinweb.core.analytical import AnalyticalResult, resolve_inputs
 from spinweb.core.analytical import simulate as core_simulate
 from spinweb.schemas.analytical import SimulateRequest
-from spinweb.schemas.errors import RequestInvalid, error
+from spinweb.schemas.errors import error
 
-from .errors import reported
+from .errors import Problems, reported
 
 
 def _within(value: float, limit: float | None, loc: tuple[str, str], fmt: str) -> list[dict]:
@@ -21,13 +21,14 @@ def _within(value: float, limit: float | None, loc: tuple[str, str], fmt: str) -
     ]
 
 
-def check_limits(req: SimulateRequest, max_samples: int | None, max_t_end: float | None) -> None:
-    """The settings' tighter limits on ``samples`` and ``t_end`` (422 in pydantic's words)."""
+def limit_errors(
+    req: SimulateRequest, max_samples: int | None, max_t_end: float | None
+) -> list[dict]:
+    """The settings' tighter limits on ``samples`` and ``t_end`` (in pydantic's words)."""
     sim = req.simulation
     problems = _within(sim.samples, max_samples, ("simulation", "samples"), "d")
     problems += _within(sim.t_end, max_t_end, ("simulation", "t_end"), "g")
-    if problems:
-        raise RequestInvalid(problems)
+    return problems
 
 
 def simulate(
@@ -42,19 +43,29 @@ def simulate(
     ``max_samples`` and ``max_t_end`` tighten the schema's hard limits, ``max_steps`` caps the
     integrator's work (all from the settings; None: the core's own limits). The core checks
     the rules across fields (r_h < H, L_0 < H, the default ``omega_0`` of the law) and names
-    the field; :func:`~spinweb.service.errors.reported` puts it under its section.
+    the field; :func:`~spinweb.service.errors.reported` puts it under its section. Every
+    violated limit and rule is reported at once (:class:`~spinweb.service.errors.Problems`).
     """
-    check_limits(req, max_samples, max_t_end)
+    problems = Problems()
+    problems.add(limit_errors(req, max_samples, max_t_end))
     sim = req.simulation
-    with reported(("system",)):
+    system = control = None
+    with problems.check(("system",)):
         system = req.system.to_core()
-    with reported(("control",)):
+    with problems.check(("control",)):
         control = req.control.to_core()
     fly = req.flywheel
     allowable = None
     if fly is not None:
-        with reported(("flywheel",)):
+        with problems.check(("flywheel",)):
             allowable = fly.allowable_rate()  # given, or Eq. 9 of the disc's material
+    if system is not None and control is not None:
+        with problems.check():  # the rules that need the system and the law (L_0 < H, ...)
+            resolve_inputs(
+                system, control, sim.t_end, sim.omega_0, sim.initial_length, sim.samples, sim.rtol
+            )
+    problems.raise_any()
+    assert system is not None and control is not None
     with reported():  # the core names these fields with their section: simulation.t_end
         return core_simulate(
             system,

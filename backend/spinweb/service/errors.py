@@ -51,3 +51,41 @@ def reported(prefix: Loc = (), rename: Mapping[str, Loc] | None = None) -> Itera
 def under(prefix: Loc, exc: RequestInvalid) -> RequestInvalid:
     """``exc`` with every error's ``loc`` under ``prefix`` (a request inside a job body)."""
     return RequestInvalid([{**e, "loc": [*prefix, *e["loc"]]} for e in exc.errors])
+
+
+class Problems:
+    """The errors of several independent checks, reported together (every bad field of a
+    request in one answer, not the first alone).
+
+    ``with problems.check(prefix): ...`` runs one check as :func:`reported` does but keeps
+    its errors and goes on; :meth:`raise_any` raises them all at the end. A value assigned
+    inside a failed check is not there afterwards: test :attr:`ok` (or the value) before a
+    check that needs it.
+    """
+
+    def __init__(self) -> None:
+        self.errors: list[dict] = []
+
+    @contextmanager
+    def check(self, prefix: Loc = (), rename: Mapping[str, Loc] | None = None) -> Iterator[None]:
+        """One check whose :class:`RequestInvalid` (or core error, as :func:`reported`) is
+        kept."""
+        try:
+            with reported(prefix, rename):
+                yield
+        except RequestInvalid as exc:
+            self.errors.extend(exc.errors)
+
+    def add(self, errors: list[dict]) -> None:
+        """Errors found otherwise (the settings' limits)."""
+        self.errors.extend(errors)
+
+    @property
+    def ok(self) -> bool:
+        """No error so far."""
+        return not self.errors
+
+    def raise_any(self) -> None:
+        """:class:`RequestInvalid` with every error kept, if any."""
+        if self.errors:
+            raise RequestInvalid(self.errors)

@@ -17,28 +17,27 @@ from spinweb.core.sizing import (
     torque_power_search,
 )
 from spinweb.core.system import System
-from spinweb.schemas.errors import RequestInvalid, error
+from spinweb.schemas.errors import error
 from spinweb.schemas.sizing import MissionRequest, SizingRequest
 
-from .errors import reported
+from .errors import Problems, reported
 
 
-def check_cells(req: SizingRequest | MissionRequest, max_cells: int | None) -> None:
+def cells_errors(req: SizingRequest | MissionRequest, max_cells: int | None) -> list[dict]:
     """A synchronous request may hold at most ``max_cells`` cells (a setting)."""
-    if max_cells is not None and req.cells > max_cells:
-        raise RequestInvalid(
-            [
-                error(
-                    ("omega_max",),
-                    f"the grid has {len(req.omega_max)} x {len(req.hub_radius)} = {req.cells} "
-                    f"cells, more than the limit of {max_cells} for a synchronous request "
-                    "(SPINWEB_MAX_SIZING_CELLS); submit it as a job of kind 'sizing'",
-                    "too_many_cells",
-                    limit=max_cells,
-                    cells=req.cells,
-                )
-            ]
+    if max_cells is None or req.cells <= max_cells:
+        return []
+    return [
+        error(
+            ("omega_max",),
+            f"the grid has {len(req.omega_max)} x {len(req.hub_radius)} = {req.cells} "
+            f"cells, more than the limit of {max_cells} for a synchronous request "
+            "(SPINWEB_MAX_SIZING_CELLS); submit it as a job of kind 'sizing'",
+            "too_many_cells",
+            limit=max_cells,
+            cells=req.cells,
         )
+    ]
 
 
 @dataclass(frozen=True)
@@ -50,25 +49,33 @@ class SizingInputs:
     flywheel: FlywheelSpec
 
 
-def sizing_inputs(req: SizingRequest) -> SizingInputs:
-    """Build the core objects of ``req`` (errors at their fields), the grid axes checked."""
-    with reported(("system",)):
+def sizing_inputs(req: SizingRequest, problems: Problems | None = None) -> SizingInputs:
+    """Build the core objects of ``req`` (errors at their fields, all of them together, with
+    those already in ``problems``), the grid axes checked."""
+    problems = Problems() if problems is None else problems
+    system = criteria = spec = None
+    with problems.check(("system",)):
         system = req.system.to_core()
-    with reported(("criteria",)):
+    with problems.check(("criteria",)):
         criteria = Criteria(**req.criteria.model_dump())
     fw = req.flywheel
-    with reported(("flywheel", "material")):
+    material = None
+    with problems.check(("flywheel", "material")):
         material = fw.material.to_core() if fw.material is not None else None
-    with reported():  # FlywheelSpec names its fields flywheel.*
-        spec = FlywheelSpec(
-            inertia=fw.inertia,
-            material=material,
-            radius=fw.radius,
-            safety_factor=fw.safety_factor,
-            omega_web_final=fw.omega_web_final,
-        )
-    with reported():  # omega_max[i], hub_radius[j]
-        check_axes(system, req.omega_max, req.hub_radius)
+    if fw.material is None or material is not None:
+        with problems.check():  # FlywheelSpec names its fields flywheel.*
+            spec = FlywheelSpec(
+                inertia=fw.inertia,
+                material=material,
+                radius=fw.radius,
+                safety_factor=fw.safety_factor,
+                omega_web_final=fw.omega_web_final,
+            )
+    if system is not None:
+        with problems.check():  # omega_max[i], hub_radius[j]
+            check_axes(system, req.omega_max, req.hub_radius)
+    problems.raise_any()
+    assert system is not None and criteria is not None and spec is not None
     return SizingInputs(system, criteria, spec)
 
 
@@ -82,8 +89,9 @@ def sizing(
 ) -> SizingResult:
     """The Fig. 14 search of a validated request (``cancelled`` with the cells so far when
     ``cancel()`` turns true)."""
-    check_cells(req, max_cells)
-    inp = sizing_inputs(req)
+    problems = Problems()
+    problems.add(cells_errors(req, max_cells))
+    inp = sizing_inputs(req, problems)
     with reported():
         return torque_power_search(
             inp.system,
@@ -107,26 +115,34 @@ def mission(
     progress: Callable[[int, int], None] | None = None,
 ) -> MissionResult:
     """Inverse mission sizing of a validated request."""
-    check_cells(req, max_cells)
-    with reported(("system",)):
+    problems = Problems()
+    problems.add(cells_errors(req, max_cells))
+    system = criteria = material = plan = None
+    with problems.check(("system",)):
         system = req.system.to_core()
-    with reported(("criteria",)):
+    with problems.check(("criteria",)):
         criteria = Criteria(**req.criteria.model_dump())
-    with reported(("flywheel", "material")):
+    with problems.check(("flywheel", "material")):
         material = req.flywheel.material.to_core()
     r = req.requirements
-    with reported(("requirements",)):
-        plan = Mission(
-            t_deployed_max=r.t_deployed_max,
-            t_deployed_min=r.t_deployed_min,
-            torque_limit=r.torque_limit,
-            power_limit=r.power_limit,
-            omega_web_final=r.omega_web_final,
-            rank_by=r.rank_by,
-            material=material,
-            flywheel_radius=req.flywheel.radius,
-            safety_factor=req.flywheel.safety_factor,
-        )
+    if material is not None:
+        with problems.check(("requirements",)):
+            plan = Mission(
+                t_deployed_max=r.t_deployed_max,
+                t_deployed_min=r.t_deployed_min,
+                torque_limit=r.torque_limit,
+                power_limit=r.power_limit,
+                omega_web_final=r.omega_web_final,
+                rank_by=r.rank_by,
+                material=material,
+                flywheel_radius=req.flywheel.radius,
+                safety_factor=req.flywheel.safety_factor,
+            )
+    if system is not None:
+        with problems.check():  # omega_max[i], hub_radius[j]
+            check_axes(system, req.omega_max, req.hub_radius)
+    problems.raise_any()
+    assert system is not None and criteria is not None and plan is not None
     with reported():
         return size_mission(
             system,

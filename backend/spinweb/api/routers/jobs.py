@@ -79,6 +79,7 @@ def _get(jobs: JobsBackend, job_id: str) -> JobView:
 
 
 _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (named) is hit."}}
+QUEUE_FULL_RETRY_AFTER = 30  # [s] the Retry-After of a full queue's 429 (docs/api.md)
 
 
 @router.post(
@@ -89,6 +90,10 @@ _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (na
     responses={
         202: {"description": "Queued; `Location` is the job's URL."},
         **_422,
+        429: {
+            "description": "The queue is full (`SPINWEB_MAX_QUEUED_JOBS` jobs waiting); "
+            "`Retry-After` says when to try again [s]."
+        },
         503: {"description": "The job database is not available."},
     },
 )
@@ -109,7 +114,8 @@ def create_job(
 ) -> JobCreated:
     """Check `params` for the kind (422 naming the field), then queue the job.
 
-    Limits: at most `SPINWEB_MAX_QUEUED_JOBS` jobs waiting; an `fe` job of at most
+    Limits: at most `SPINWEB_MAX_QUEUED_JOBS` jobs waiting (429 with `Retry-After` beyond,
+    the body is not at fault); an `fe` job of at most
     `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate)."""
     params, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
     with _database():
@@ -122,18 +128,13 @@ def create_job(
             max_attempts=settings.job_max_attempts,
             max_queued=settings.max_queued_jobs,
         )
-    if job is None:
+    if job is None:  # not the body's fault: 429, as HTTP (RFC 6585) and OGC API-Processes say
         limit = settings.max_queued_jobs
-        raise RequestInvalid(
-            [
-                error(
-                    (),
-                    f"the queue is full: {limit} jobs are waiting, the limit "
-                    f"SPINWEB_MAX_QUEUED_JOBS = {limit}; try again when some have started",
-                    "queue_full",
-                    limit=limit,
-                )
-            ]
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            detail=f"the queue is full: {limit} jobs are waiting, the limit "
+            f"SPINWEB_MAX_QUEUED_JOBS = {limit}; try again when some have started",
+            headers={"Retry-After": str(QUEUE_FULL_RETRY_AFTER)},
         )
     response.headers["Location"] = f"{request.url.path.rstrip('/')}/{job.id}"
     return JobCreated(id=job.id, status=job.status)  # type: ignore[arg-type]

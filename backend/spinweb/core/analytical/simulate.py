@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 
 from ..control import Control
-from ..errors import InvalidInput, finite
-from ..limits import Limit
+from ..errors import InvalidInput
+from ..limits import MAX_FLYWHEEL_RATE, MAX_INERTIA, MAX_POWER, MAX_RATE, Limit
 from ..system import System
 from ..timegrid import output_grid
 from . import kernels as K
@@ -20,7 +20,6 @@ from .result import SERIES, STATUS_MESSAGES, AnalyticalResult
 MAX_SAMPLES = 100_001  # most output samples of one run
 MAX_T_END = 1.0e6  # longest simulated time [s] (11.6 days; Fig. 14 runs take hours at most)
 MAX_STEPS = 20_000_000  # most accepted integrator steps of one run
-MAX_RATE = 1.0e3  # largest hub rate accepted [rad/s] (9549 rpm; the paper's largest is 12.6)
 DEFAULT_RTOL = 1e-9
 DEFAULT_INITIAL_FRACTION = 0.01  # L_0 = 0.01 H
 DEPLOYED_FRACTION = 0.95  # t_deployed: first time L >= 0.95 H (docs/sizing.md)
@@ -78,9 +77,10 @@ LIMITS: dict[str, Limit] = {
     "simulation.rtol": Limit(ge=1e-13, le=1e-3),
     "simulation.omega_0": Limit(ge=0.0, le=MAX_RATE, unit="rad/s"),
     "simulation.initial_length": Limit(gt=0.0),
-    "flywheel.inertia": Limit(gt=0.0),
-    "flywheel.omega_allowable": Limit(gt=0.0, unit="rad/s"),
-    "flywheel.power_limit": Limit(gt=0.0, unit="W"),
+    "flywheel.inertia": Limit(gt=0.0, le=MAX_INERTIA, unit="kg m^2"),
+    "flywheel.omega_0": Limit(ge=-MAX_FLYWHEEL_RATE, le=MAX_FLYWHEEL_RATE, unit="rad/s"),
+    "flywheel.omega_allowable": Limit(gt=0.0, le=MAX_FLYWHEEL_RATE, unit="rad/s"),
+    "flywheel.power_limit": Limit(gt=0.0, le=MAX_POWER, unit="W"),
     "control.omega_max": Limit(le=MAX_RATE, unit="rad/s"),
 }
 
@@ -173,7 +173,7 @@ def simulate(
     if flywheel_inertia is not None:
         flywheel_inertia = LIMITS["flywheel.inertia"].check("flywheel.inertia", flywheel_inertia)
     if flywheel_omega_0 is not None:
-        flywheel_omega_0 = finite("flywheel.omega_0", flywheel_omega_0)
+        flywheel_omega_0 = LIMITS["flywheel.omega_0"].check("flywheel.omega_0", flywheel_omega_0)
     if flywheel_omega_allowable is not None:
         if flywheel_inertia is None:
             raise InvalidInput("flywheel.omega_allowable", "needs flywheel.inertia")

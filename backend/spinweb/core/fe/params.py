@@ -13,7 +13,7 @@ from typing import Any
 
 from ..control import Control
 from ..errors import InvalidInput
-from ..limits import Limit
+from ..limits import MAX_DENSITY, MAX_RATE, MAX_YOUNGS_MODULUS, Limit
 from ..system import System
 
 DEPLOYMENTS = ("one_step", "two_step", "arms")
@@ -49,11 +49,11 @@ DEFAULT_CONTACT_FRICTION = 0.3  # Coulomb, fibre on metal; 0.1-1 give the same d
 LIMITS: dict[str, Limit] = {
     "simulation.t_end": Limit(gt=0.0, le=MAX_T_END, unit="s"),
     "simulation.samples": Limit(ge=2, le=MAX_SAMPLES, integer=True),
-    "simulation.omega_0": Limit(ge=0.0),
+    "simulation.omega_0": Limit(ge=0.0, le=MAX_RATE, unit="rad/s"),
     "release_time": Limit(gt=0.0),
     "mesh_width": Limit(gt=0.0),
-    "cable.youngs_modulus": Limit(gt=0.0),
-    "cable.density": Limit(gt=0.0),
+    "cable.youngs_modulus": Limit(gt=0.0, le=MAX_YOUNGS_MODULUS, unit="Pa"),
+    "cable.density": Limit(gt=0.0, le=MAX_DENSITY, unit="kg/m^3"),
     "damping": Limit(ge=0.0, lt=1.0),
     "mass_damping": Limit(ge=0.0, le=MAX_MASS_DAMPING, unit="1/s"),
     "contact_friction": Limit(ge=0.0, le=MAX_CONTACT_FRICTION),
