@@ -72,19 +72,20 @@ def test_fuzz_covered_every_operation():
     assert all(not any(int(s) >= 500 for s in v["status"]) for v in summary.values())
 
 
-# Found by the fuzzing: a mission whose flywheel cannot be sized (absurd safety factor)
-# answered 200 with null (non-finite) flywheel fields that the schema called numbers.
+# Found by the fuzzing: a mission whose flywheel cannot be sized answered 200 with null
+# (non-finite) flywheel fields that the schema called numbers. The fuzzed body (a safety
+# factor of 1e308) is now out of range (422); inside the ranges a disc of denormal strength
+# and 1e-300 kg/m^3 still needs an infinite thickness.
 MISSION_NO_DISC = {
     "system": {"hub_mass": 413, "web_mass": 413, "web_side": 413, "corner_mass": 413,
-               "hub_radius": 413, "arm_length": 5.70728005688417e307},
+               "hub_radius": 413, "arm_length": 5000.0},
     "omega_max": [5e-324],
-    "hub_radius": [6.812535655216794e138],
-    "flywheel": {"radius": 1.1347719069560697e-28, "safety_factor": 1.0568293782402754e308,
-                 "material": {"density": 413, "ultimate_strength": 413,
+    "hub_radius": [1000.0],
+    "flywheel": {"radius": 1000.0, "safety_factor": 1.0,
+                 "material": {"density": 1e-300, "ultimate_strength": 5e-324,
                               "poisson_ratio": -0.22160231191480628}},
-    "requirements": {"t_deployed_max": 4.965213238648133e16, "rank_by": "energy_motor",
-                     "omega_web_final": 1.4541507912974177e308,
-                     "power_limit": 5.70728005688417e307},
+    "requirements": {"t_deployed_max": 1e6, "rank_by": "energy_motor",
+                     "omega_web_final": 1000.0, "power_limit": 1e9},
     "criteria": {"horizon": 1.0, "omega_fraction": 0.0},
     "rtol": 1.0000000000000002e-12,
 }  # fmt: skip
