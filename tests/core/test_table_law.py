@@ -212,6 +212,7 @@ def test_fe_kernel_applies_the_time_table_at_every_step():
         FK.advance_jit(
             x, v, v.copy(), mass, 1.0 / mass, flag, elem, l0, kel, np.zeros(1), False,
             0.0, force, hub, ctrl, pl.dt, 1, m.hub_radius, 1.0, 0.0, math.inf, t,
+            np.zeros(elem.shape[0]), np.zeros((x.shape[0], 2)),
         )  # fmt: skip
         expected = np.interp(t, law["knots"], law["knot_torques"])
         assert hub[FK.H_TORQUE] == pytest.approx(expected, rel=1e-12, abs=1e-12)

@@ -103,7 +103,7 @@ def test_balance_fields_units_and_scales():
     assert not any("numerical error" in w for w in r.warnings)
     d = r.to_dict()
     assert d["units"]["energy_balance"] == "1" and len(d["momentum_balance"]) == 201
-    assert "energy_balance" in r.to_csv().splitlines()[0].split(",")
+    assert "energy_balance [1]" in r.to_csv().splitlines()[0].split(",")
 
 
 def test_undamped_arms_chatter_and_the_result_says_so():

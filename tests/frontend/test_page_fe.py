@@ -65,7 +65,7 @@ def test_fe_form_runs_the_server_defaults_and_shows_the_energy_balance(page):
     for path in DEFAULT_FIELDS.values():
         if path != "simulation.t_end":
             assert at(sent, path) == at(d, path), path  # sent explicitly, equal to the default
-    assert "contact_friction" in sent  # null (sticking) sent as such, not left out
+    assert "contact_friction" in sent  # sent explicitly (a null would be the sticking contact)
     assert sent["simulation"]["t_end"] == 20
     page.wait_for_selector("#f-result-title", timeout=150_000)
     page.wait_for_function(
@@ -74,8 +74,7 @@ def test_fe_form_runs_the_server_defaults_and_shows_the_energy_balance(page):
     )
     _, body = http("GET", f"{page.base}/api/v1/jobs/{job}/result")
     result = json.loads(body)
-    if "energy_balance" not in result:
-        pytest.skip("the FE results have no energy_balance series yet (branch fedefaults)")
+    assert "energy_balance" in result and result["summary"]["energy_balance_max"] < 0.05
     n = len(result["t"])
     wait_points(page, "#f-plot-balance", n)
     plotted = page.evaluate(

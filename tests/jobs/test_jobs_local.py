@@ -234,7 +234,7 @@ def test_one_request_gives_one_run_through_rest_cli_and_python(local, tmp_path, 
         assert expected[key] == D[key], key
     assert (expected["damping"], expected["contact_friction"]) == (0.05, 0.3)
 
-    py = fe.run(req).to_dict(snapshots=False)
+    py = fe.run(req).to_dict()
 
     f, out = tmp_path / "req.json", tmp_path / "out.json"
     f.write_text(json.dumps(req))
@@ -242,7 +242,8 @@ def test_one_request_gives_one_run_through_rest_cli_and_python(local, tmp_path, 
     cli = json.loads(out.read_text())
 
     jid = local.submit("fe", req)
-    assert local.job(jid)["params"] == req  # stored as sent: the defaults are filled once, in core
+    # stored validated (the request's defaults filled in), it gives the same core params
+    assert fe.FEParams.from_dict(local.job(jid)["params"]).as_dict() == expected
     assert local.runner.run(jid) == "succeeded"
     rest = local.client.get(f"/api/v1/jobs/{jid}/result").json()
 

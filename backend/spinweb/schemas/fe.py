@@ -74,7 +74,12 @@ class CableSpec(RequestModel):
 
 # fields whose null means "the default" (the page sends null for an empty input): the
 # sections and every field with a default other than null
-_NULL_IS_DEFAULT = ("control", *(k for k, v in _D.items() if v is not None))
+# Fields whose explicit null means "the default"; ``contact_friction``'s null is a model of
+# its own (the sticking contact), so it is not among them.
+_NULL_IS_DEFAULT = (
+    "control",
+    *(k for k, v in _D.items() if v is not None and k != "contact_friction"),
+)
 
 
 class FERequest(RequestModel):
@@ -174,11 +179,15 @@ class FERequest(RequestModel):
         return data
 
     def to_params(self) -> dict[str, Any]:
-        """The params dict of :meth:`spinweb.core.fe.FEParams.from_dict`: the fields the
-        request gave (an explicit ``contact_friction`` null among them); the core fills the
-        others from :func:`spinweb.core.fe.params.defaults` for the request's deployment, so
-        a default that depends on the deployment (``mass_damping``) is the right one."""
-        return self.model_dump(exclude_unset=True)
+        """The params dict of :meth:`spinweb.core.fe.FEParams.from_dict`: every field, the
+        defaults filled in (an explicit ``contact_friction`` null stays: the sticking contact),
+        except a ``mass_damping`` left out or null, which the core fills from
+        :func:`spinweb.core.fe.params.defaults` for the request's deployment (its default
+        depends on the deployment)."""
+        d = self.model_dump()
+        if d.get("mass_damping") is None:
+            d.pop("mass_damping", None)
+        return d
 
 
 class FEEnsembleRequest(RequestModel):
