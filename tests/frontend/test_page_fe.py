@@ -8,8 +8,6 @@ from __future__ import annotations
 import json
 import re
 
-import pytest
-
 from .checks import HTTP_4XX, http, wait_points
 
 # form field -> path in the defaults (and in the job's params)
