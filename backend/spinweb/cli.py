@@ -8,6 +8,7 @@
     spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--estimate]
+    spinweb optimize REQ.json [-o OUT.json] [--csv TABLE.csv] [--control CONTROL.json]
     spinweb serve [--host 127.0.0.1] [--port 8000] [--workers N]
     spinweb worker [--threads 1]
     spinweb --version
@@ -262,6 +263,73 @@ def _fe_ensemble(args: argparse.Namespace, req: Any) -> int:
     return _failed("the ensemble", result)
 
 
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    """``spinweb optimize``: the optimal control of any size, the iterations on stderr and a
+    one-line summary; ``--control`` writes the optimal law ready to paste as a request's
+    ``control``."""
+    import threading
+
+    from spinweb import service
+    from spinweb.progress import ProgressBar
+    from spinweb.schemas.optimal import OptimizeRequest
+    from spinweb.service.optimal import optimize_inputs, progress_text
+
+    from spinweb.schemas import parse
+
+    data = _read_json(args.request)
+    if args.workers is not None and isinstance(data, dict):
+        solver = data.get("solver") if isinstance(data.get("solver"), dict) else {}
+        data = {**data, "solver": {**solver, "workers": args.workers}}
+    with _reported():
+        req = parse(OptimizeRequest, data)
+    n = req.solver.max_iterations
+    with _reported():  # bad input before the progress line (a limits_from search runs here)
+        if req.missing():
+            optimize_inputs(req)
+    bar = ProgressBar(f"optimize {req.objective}", bar=False)
+    bar.update(0.0, "starting (the start law, the least droop law if asked)")
+    stop = threading.Event()
+
+    def progress(iteration: int, value: float) -> None:
+        bar.update(min(iteration / n, 0.999), progress_text(req.objective, iteration, value, n))
+
+    try:
+        with _reported():
+            result = service.optimize(req, progress=progress, cancel=stop.is_set)
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        stop.set()
+        raise
+    finally:
+        bar.close()
+    _write_result(args, result)
+    if args.control:
+        _write(args.control, service.dumps_str(result.to_dict()["control"], indent=True))
+    for warning in result.replay.get("warnings") or []:
+        print(f"warning: {warning}", file=sys.stderr)
+    print(_optimize_line(result, args), file=sys.stderr)
+    return _failed("the optimisation", result)
+
+
+def _optimize_line(result: Any, args: argparse.Namespace) -> str:
+    """``optimize: succeeded, energy_hub = 268.1 J, t_1 = 28.64 s, 11 iterations, 237 model
+    runs; wrote out.json``."""
+    from spinweb.service.optimal import OBJECTIVE_UNITS
+
+    unit = OBJECTIVE_UNITS.get(result.objective, "")
+    t1 = result.replay.get("t_deployed")
+    parts = [
+        str(result.status),
+        f"{result.objective} = {_num(result.fun, unit)}",
+        f"t_1 = {_num(t1, 's') if t1 is not None else 'never (not deployed)'}",
+        f"{result.iterations} iterations, {result.model_runs} model runs",
+    ]
+    if result.binding_constraint:
+        parts.append(f"binding constraint {result.binding_constraint}")
+    files = [f for f in (args.output, args.csv, args.control) if f and f != "-"]
+    where = f"; wrote {', '.join(files)}" if files else ""
+    return f"optimize: {', '.join(parts)}{where}"
+
+
 class _Stopped(Exception):
     """SIGTERM reached ``spinweb serve`` (after uvicorn's graceful shutdown)."""
 
@@ -420,6 +488,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--workers", type=int, default=None, help="ensemble members at once (default: cores)"
+    )
+
+    p = _request_command(
+        sub,
+        "optimize",
+        _cmd_optimize,
+        "optimal hub torque history under limits",
+        "Optimise the deployment control of REQ (the body of POST /api/v1/control/optimize, "
+        "any size): SLSQP over the analytical model, the iterations on stderr, a one-line "
+        "summary at the end. Exit 1 when it did not succeed (infeasible: the binding "
+        "constraint is named); the result is still written.",
+        csv="also write the optimal table (knot, torque) as CSV",
+    )
+    p.add_argument(
+        "--control",
+        metavar="CONTROL.json",
+        help="also write the optimal law alone, ready to paste as a request's control",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="finite-difference threads (default: solver.workers of REQ, 1)",
     )
 
     p = sub.add_parser(

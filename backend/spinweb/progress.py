@@ -30,8 +30,10 @@ class ProgressBar:
         label: str,
         stream: TextIO | None = None,
         clock: Callable[[], float] = time.monotonic,
+        bar: bool = True,
     ) -> None:
         self.label = label
+        self.bar = bar  # False: no bar and no time left (a run whose end is not known)
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.clock = clock
@@ -65,7 +67,9 @@ class ProgressBar:
         eta = f"{left:.0f} s left" if left is not None else ""
         bar = "#" * done + "." * (BAR_WIDTH - done)
         parts = [f"{self.label} [{bar}] {100 * f:3.0f}%", f"{elapsed:.0f} s"]
-        if eta:
+        if not self.bar:
+            parts = [self.label, f"{elapsed:.0f} s"]
+        elif eta:
             parts.append(eta)
         if message:
             parts.append(message)

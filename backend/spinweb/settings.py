@@ -19,6 +19,9 @@ variable                   meaning (default)
 ``SPINWEB_MAX_T_END``      longest simulated time [s] (1e6, also the hard limit)
 ``SPINWEB_MAX_STEPS``      most integrator steps of one analytical run (unset: the core's cap)
 ``SPINWEB_MAX_SIZING_CELLS`` most cells of a synchronous sizing request (256)
+``SPINWEB_MAX_OPTIMIZE_VARIABLES`` most decision variables of a synchronous optimisation (40)
+``SPINWEB_OPTIMIZE_TIME_LIMIT`` wall time [s] of a synchronous optimisation (120); then it
+                           answers its best point so far (status limit_reached)
 ``SPINWEB_MAX_QUEUED_JOBS``  most jobs waiting in the queue (100); more are refused (422)
 ``SPINWEB_MAX_FE_NODE_STEPS`` largest FE job, nodes x time steps (1e12); larger: 422
 ``SPINWEB_JOB_TIME_LIMIT``   wall time [s] of one job attempt (28800); then it fails
@@ -96,6 +99,23 @@ class Settings(BaseSettings):
         description=(
             "Most cells (omega_max x hub_radius) of a synchronous sizing request [-]; larger "
             "grids run as jobs of kind 'sizing' (about 1 s per 64 cells on 2 cores)."
+        ),
+    )
+    max_optimize_variables: int = Field(
+        40,
+        ge=1,
+        description=(
+            "Most decision variables (table knots, plus T or the peak power) of a synchronous "
+            "POST /control/optimize [-]; larger problems run as jobs of kind 'optimize' "
+            "(20 knots take about 1-2 s on 2 cores)."
+        ),
+    )
+    optimize_time_limit: float = Field(
+        120.0,
+        gt=0,
+        description=(
+            "Wall time of a synchronous optimisation [s]; a longer one stops and answers its "
+            "best point so far (status limit_reached, failure time_limit)."
         ),
     )
     max_steps: int | None = Field(

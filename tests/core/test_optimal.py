@@ -214,7 +214,8 @@ def test_infeasible_deadline_names_the_binding_constraint():
         omega_0=PI_10,
     )
     res = optimize(problem)
-    assert res.status == 2 and not res.success
+    assert res.code == 2 and res.status == "failed" and res.failure == "infeasible"
+    assert not res.success
     assert res.binding_constraint == "deployment_time"
     assert "deployment_time" in res.message and res.violations
     assert res.constraint_violation == max(v["excess"] for v in res.violations) > TOL
@@ -255,8 +256,9 @@ def test_settling_and_final_rate_constraints_hold_on_the_replay():
 
 
 def test_result_contract_progress_and_cancel():
-    """The result carries scipy's fields and is JSON-ready; progress is reported after each
-    iteration; a cancel raises InterruptedError."""
+    """The result follows the result contract (status, failure, message, to_dict, to_csv)
+    and carries scipy's fields; progress is reported after each iteration; a cancel ends the
+    optimisation with a cancelled result of the start point, replayed and judged."""
     system = paper_system(arm_model="lagrange")
     problem = Problem(
         system=system,
@@ -279,5 +281,12 @@ def test_result_contract_progress_and_cancel():
     assert len(res.history) == res.iterations + 1 and len(seen) == res.iterations
     assert res.history[-1] < res.history[0]
     assert res.model_runs > res.iterations
-    with pytest.raises(InterruptedError):
-        optimize(problem, cancel=lambda: True)
+    assert res.status == "succeeded" and res.code == 0 and res.failure is None
+    assert d["status"] == "succeeded" and d["control"]["law"] == "droop"
+    assert set(d["control"]) <= {"law", "torque_max", "omega_max", "off_time"}
+    assert res.to_csv().splitlines()[0] == "torque_max [N m],omega_max [rad/s],off_time [s]"
+    stopped = optimize(problem, cancel=lambda: True)
+    assert stopped.status == "cancelled" and stopped.code == 4 and stopped.iterations == 0
+    assert stopped.message.startswith("Cancelled before the first iteration")
+    assert stopped.control.torque_max == pytest.approx(800.0)  # the start, replayed
+    assert stopped.replay["t_deployed"] is not None and stopped.history == res.history[:1]

@@ -9,7 +9,7 @@ from spinweb.settings import Settings, get_settings
 
 from . import docs, errors, frontend, security
 from .deps import ApiKeyDep
-from .routers import analytical, budgets, fe, flywheel, health, jobs, sizing
+from .routers import analytical, budgets, control, fe, flywheel, health, jobs, sizing
 
 API_PREFIX = "/api/v1"
 
@@ -43,6 +43,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(budgets.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(flywheel.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(sizing.router, prefix=API_PREFIX, dependencies=protected)
+    app.include_router(control.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(jobs.router, prefix=API_PREFIX, dependencies=protected)
     app.include_router(fe.router, prefix=API_PREFIX, dependencies=protected)
     frontend.mount(app)  # the page at / (frontend/), Plotly at /vendor

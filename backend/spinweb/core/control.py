@@ -268,6 +268,12 @@ class Control:
             d["knot_torques"] = list(self.knot_torques or ())
         return d
 
+    def as_request(self) -> dict[str, object]:
+        """The law as a request's ``control`` (JSON-ready): the law and the parameters it
+        has, none of the other laws' (a request refuses those). An optimal table in this
+        form can be pasted into an analytical or FE request."""
+        return {k: v for k, v in self.as_dict().items() if v is not None}
+
 
 def _values(name: str, values: object, law: str) -> tuple[float, ...]:
     """A sequence of finite floats, each element named ``name[i]`` when it is not."""

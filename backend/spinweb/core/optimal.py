@@ -73,7 +73,7 @@ from .analytical import (
 from .analytical import kernels as K
 from .control import C_OFF_TIME, C_OMEGA_MAX, C_TABLE, C_TORQUE_MAX, TABLE_VARIABLES, Control
 from .errors import InvalidInput, finite, non_negative, positive
-from .result import jsonable as json_scalar
+from .result import Result, Status, write_csv
 from .sizing import PAPER_FLYWHEEL, T_MAX_FACTOR, judge_control
 from .system import System
 
@@ -118,6 +118,18 @@ STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 STATUS_INFEASIBLE = 2
 STATUS_STOPPED = 3
+STATUS_CANCELLED = 4
+STATUS_TIME_LIMIT = 5
+
+#: ``OptimalResult.code`` as (status, failure) of the result contract.
+STATUS_OF_CODE: dict[int, tuple[Status, str | None]] = {
+    STATUS_OPTIMAL: (Status.SUCCEEDED, None),
+    STATUS_ITERATION_LIMIT: (Status.LIMIT_REACHED, "max_iterations"),
+    STATUS_INFEASIBLE: (Status.FAILED, "infeasible"),
+    STATUS_STOPPED: (Status.FAILED, "not_converged"),
+    STATUS_CANCELLED: (Status.CANCELLED, None),
+    STATUS_TIME_LIMIT: (Status.LIMIT_REACHED, "time_limit"),
+}
 
 
 @dataclass(frozen=True)
@@ -257,6 +269,9 @@ class Problem:
         SLSQP's ``ftol`` on the objective scaled to 1 at the start.
     workers : int
         Threads for the finite-difference runs (the kernel releases the GIL), 1 to 64.
+    output_samples : int
+        Samples of the run the result shows (``analytical``), 2 to 100001; the verdict is
+        taken on a replay of ``REPLAY_SAMPLES`` samples and the integrator's steps.
     """
 
     system: System
@@ -280,6 +295,7 @@ class Problem:
     max_iterations: int = 200
     tolerance: float = 1e-6
     workers: int = 1
+    output_samples: int = REPLAY_SAMPLES
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -302,6 +318,7 @@ class Problem:
         set_(self, "samples", _integer("samples", self.samples, 11, 100_001))
         set_(self, "max_iterations", _integer("max_iterations", self.max_iterations, 1, 100_000))
         set_(self, "workers", _integer("workers", self.workers, 1, 64))
+        set_(self, "output_samples", _integer("output_samples", self.output_samples, 2, 100_001))
         h = finite("horizon", self.horizon)
         if not 1.0 <= h <= 100.0:
             raise InvalidInput("horizon", "must be in [1, 100]")
@@ -382,27 +399,36 @@ class Problem:
 
 
 @dataclass
-class OptimalResult:
-    """Outcome of :func:`optimize`, in the manner of scipy's ``OptimizeResult``.
+class OptimalResult(Result):
+    """Outcome of :func:`optimize`: the result contract of :mod:`spinweb.core.result`, with
+    the fields of scipy's ``OptimizeResult``.
 
     Attributes
     ----------
-    status : int
-        0 optimal (SLSQP converged and the replay meets every constraint), 1 iteration limit,
-        2 infeasible (the replay misses a constraint: ``binding_constraint``), 3 the solver
-        stopped otherwise (``solver_message``) at a point that meets every constraint.
+    code : int
+        0 optimal (SLSQP converged and the replay meets every constraint), 1 iteration limit
+        (the last point is feasible), 2 infeasible (the replay misses a constraint:
+        ``binding_constraint``), 3 the solver stopped otherwise (``solver_message``) at a point
+        that meets every constraint, 4 cancelled, 5 stopped by the wall-time limit. The
+        ``status`` of results before the result contract, kept.
+    status, failure
+        From ``code`` (:data:`STATUS_OF_CODE`): ``succeeded``; ``limit_reached`` with
+        ``max_iterations`` or ``time_limit``; ``failed`` with ``infeasible`` or
+        ``not_converged``; ``cancelled``. A cancelled or stopped optimisation holds its last
+        iterate, replayed and judged like an optimum.
     message, success, method
-        As scipy's; ``success`` is ``status == 0``.
+        As scipy's; ``success`` is ``status == "succeeded"``.
     objective, fun
         The objective's name and its value at the optimum, SI (J, W or s), from the replay.
     x
         The decision variables at the optimum, SI (N m, rad/s, s, W).
     control, table
         The optimal law (a ``table`` law, or the droop law) and, for a table, its
-        ``variable``, ``knots`` [s or m] and ``torque`` [N m].
+        ``variable``, ``knots`` [s or m] and ``torque`` [N m]. In :meth:`to_dict` the law
+        is in the form of a request's ``control`` (its fields only).
     iterations, model_runs
         SLSQP iterations; runs of the compiled integrator, every one of them (start,
-        finite differences, line searches, replay and its judgement).
+        finite differences, line searches, replays and the sizing judgement).
     constraint_violation, violations, binding_constraint, constraints
         The largest excess (relative to each constraint's scale); the constraints the replay
         misses by more than ``FEASIBILITY_TOLERANCE`` (``constraint``, ``value``, ``bound``,
@@ -413,17 +439,24 @@ class OptimalResult:
     replay
         Summary of the replayed analytical run (``analytical`` holds the run itself), with
         ``sizing_outcome``: the Fig. 14 success test of the sizing search on this law.
+    limits, problem
+        The limits imposed (SI) and the problem's other settings (objective, variables, knots,
+        omega_0 [rad/s], t_end [s], ...).
+    reference
+        What the limits were taken from, when they were (the least droop law of the sizing
+        search: :func:`spinweb.core.least_droop.least_droop`); ``None`` otherwise.
+    analytical
+        The replayed run (an :class:`~spinweb.core.analytical.AnalyticalResult`), ``run`` in
+        :meth:`to_dict`.
     """
 
-    status: int
+    code: int
     message: str
-    success: bool
     method: str
     objective: str
     fun: float
     x: np.ndarray
     control: Control
-    table: dict[str, Any] | None
     iterations: int
     model_runs: int
     constraint_violation: float
@@ -436,14 +469,55 @@ class OptimalResult:
     solver_message: str
     arm_model: str
     wall_time: float
+    # a default, and after the fields without one: the contract's Result.table() is a method
+    table: dict[str, Any] | None = None
+    limits: dict[str, Any] = field(default_factory=dict)
+    problem: dict[str, Any] = field(default_factory=dict)
+    reference: dict[str, Any] | None = None
     analytical: AnalyticalResult | None = field(default=None, repr=False)
+    status: Status = field(init=False)
+    failure: str | None = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.status, self.failure = STATUS_OF_CODE[self.code]
+
+    def payload(self) -> dict[str, Any]:
+        """scipy's fields and the verdict; the law as a request's ``control``; the replayed
+        run (``run``: its series, summary and warnings, as ``POST /analytical/simulate``
+        answers)."""
+        skip = ("analytical", "control", "x", "status", "failure", "message")
+        d = {k: v for k, v in self.__dict__.items() if k not in skip}
+        d["x"] = np.asarray(self.x, dtype=float)
+        d["control"] = self.control.as_request()
+        d["run"] = None if self.analytical is None else self.analytical.to_data()
+        return d
+
+    def table_columns(self) -> tuple[dict[str, Any], dict[str, str]]:
+        """The optimal table (knot, torque), or the optimal droop law's parameters."""
+        if self.table is not None:
+            unit = "s" if self.table["variable"] == "time" else "m"
+            name = "t" if self.table["variable"] == "time" else "arm_length"
+            return {name: self.table["knots"], "torque": self.table["torque"]}, {
+                name: unit,
+                "torque": "N m",
+            }
+        c = self.control
+        cols = {"torque_max": [c.torque_max], "omega_max": [c.omega_max]}
+        cols["off_time"] = [c.off_time]
+        return cols, {"torque_max": "N m", "omega_max": "rad/s", "off_time": "s"}
+
+    def to_csv(self) -> str:
+        """The optimal table as CSV (``t [s]`` or ``arm_length [m]``, ``torque [N m]``; the
+        ``table`` field holds the table itself, so the contract's ``table()`` is
+        :meth:`table_columns` here)."""
+        columns, units = self.table_columns()
+        return write_csv(columns, units)
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (without the replay's series)."""
-        d = {k: v for k, v in self.__dict__.items() if k not in ("analytical", "control", "x")}
-        d["x"] = [float(v) for v in self.x]
-        d["control"] = self.control.as_dict()
-        return {k: json_scalar(v) for k, v in d.items()}
+        """JSON-ready dict without the replayed run's series (``run``)."""
+        d = self.to_dict()
+        d.pop("run", None)
+        return d
 
 
 def _integer(name: str, value: object, lo: int, hi: int) -> int:
@@ -455,6 +529,10 @@ def _integer(name: str, value: object, lo: int, hi: int) -> int:
     if not lo <= v <= hi:
         raise InvalidInput(name, f"must be between {lo} and {hi}")
     return v
+
+
+class _Stopped(Exception):
+    """A cancel or the wall-time limit, raised before a model run (``args[0]``: the code)."""
 
 
 @dataclass
@@ -489,6 +567,7 @@ class _Model:
         self.groups: list[tuple[str, int]] = []
         self.fixed_grid: tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | None = None
         self.offset: dict[str, float] = {}  # tightening of a group's rows (its scaled excess)
+        self.stop: Callable[[], str | None] | None = None  # polled before each run
         self.T_ref = 1.0
         self.P_ref = 1.0
         self.f_scale = 1.0
@@ -761,6 +840,10 @@ class _Model:
         key = x.tobytes()
         pt = self.cache.get(key)
         if pt is None:
+            if self.stop is not None:
+                reason = self.stop()
+                if reason is not None:
+                    raise _Stopped(reason)
             f, c = self.run(x)
             pt = _Point(f / self.f_scale, c)
             if len(self.cache) > 256:
@@ -797,7 +880,9 @@ class _Model:
 
 
 # --- start point -------------------------------------------------------------------------------
-def _run_law(problem: Problem, law: Control, t_end: float) -> AnalyticalResult:
+def _run_law(
+    problem: Problem, law: Control, t_end: float, samples: int = REPLAY_SAMPLES
+) -> AnalyticalResult:
     """A plain run of ``law`` from the problem's start, for the start point and the replay."""
     return simulate(
         problem.system,
@@ -805,7 +890,7 @@ def _run_law(problem: Problem, law: Control, t_end: float) -> AnalyticalResult:
         t_end=t_end,
         omega_0=problem.omega_0,
         initial_length=problem.initial_length,
-        samples=REPLAY_SAMPLES,
+        samples=samples,
         rtol=problem.rtol,
         flywheel_inertia=problem.flywheel_inertia,
     )
@@ -1036,57 +1121,74 @@ def optimize(
     problem: Problem,
     progress: Callable[[int, float], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    time_limit: float | None = None,
 ) -> OptimalResult:
     """Solve the optimal-control problem (see the module's documentation).
 
     ``progress(iteration, objective)`` is called after each SLSQP iteration with the
-    objective in SI units; ``cancel()`` is polled there and a cancelled run raises
-    ``InterruptedError``.
+    objective in SI units. ``cancel()`` is polled before every model run: a cancelled
+    optimisation ends at once with ``status = "cancelled"`` and its last iterate (the start
+    before the first iteration), replayed and judged. ``time_limit`` [s] of wall time, when
+    given, ends it the same way with ``status = "limit_reached"``, ``failure =
+    "time_limit"``.
     """
     wall0 = time.perf_counter()
     p = problem
+    if time_limit is not None:
+        time_limit = positive("time_limit", time_limit)
+
+    def stop() -> str | None:
+        if cancel is not None and cancel():
+            return "cancelled"
+        if time_limit is not None and time.perf_counter() - wall0 > time_limit:
+            return "time_limit"
+        return None
+
     model = _Model(p)
     x0 = _start(model)
     lo = np.asarray(model.lo, dtype=float)
     hi = np.asarray(model.hi, dtype=float)
     model.lo, model.hi = lo, hi  # type: ignore[assignment]
     history = [model.point(x0).f * model.f_scale]
-    cancelled = False
+    model.stop = stop
+    last = [x0.copy()]  # the latest iterate
     pool = ThreadPoolExecutor(max_workers=p.workers) if p.workers > 1 else None
 
     def callback(xk: np.ndarray) -> None:
-        nonlocal cancelled
         f = model.point(xk).f * model.f_scale
         history.append(f)
+        last[0] = np.asarray(xk, dtype=float).copy()
         if progress is not None:
             progress(len(history) - 1, f)
-        if cancel is not None and cancel():
-            cancelled = True
-            raise StopIteration
 
     iterations = 0
+    stopped: str | None = None
     passes: list[tuple[tuple[bool, bool, bool, float], Any]] = []
     try:
         for attempt in range(TIGHTENING_PASSES + 1):
-            res = minimize(
-                lambda x: model.point(x).f,
-                x0,
-                jac=lambda x: model.jacobian(x, pool)[0],
-                bounds=Bounds(lo, hi),
-                constraints=[
-                    {
-                        "type": "ineq",
-                        "fun": lambda x: model.point(x).c,
-                        "jac": lambda x: model.jacobian(x, pool)[1],
-                    }
-                ],
-                method=METHOD,
-                options={"maxiter": p.max_iterations, "ftol": p.tolerance},
-                callback=callback,
-            )
+            n_before = len(history)
+            try:
+                res = minimize(
+                    lambda x: model.point(x).f,
+                    x0,
+                    jac=lambda x: model.jacobian(x, pool)[0],
+                    bounds=Bounds(lo, hi),
+                    constraints=[
+                        {
+                            "type": "ineq",
+                            "fun": lambda x: model.point(x).c,
+                            "jac": lambda x: model.jacobian(x, pool)[1],
+                        }
+                    ],
+                    method=METHOD,
+                    options={"maxiter": p.max_iterations, "ftol": p.tolerance},
+                    callback=callback,
+                )
+            except _Stopped as exc:
+                stopped = str(exc.args[0])
+                iterations += len(history) - n_before
+                break
             iterations += int(res.nit)
-            if cancelled:
-                raise InterruptedError("the optimisation was cancelled")
             x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
             law = model.control(x)
             t_d = model.t_deployed(x)
@@ -1121,20 +1223,51 @@ def optimize(
     finally:
         if pool is not None:
             pool.shutdown()
-    # the best pass: feasible first, then clear of every bound, converged, least objective
-    res, x, law, t_d, ana, checks, violations = min(passes, key=lambda q: q[0])[1]
+    model.stop = None  # the verdict's runs below are not stopped
+    if stopped is not None and not passes:
+        # stopped inside the first pass: its last iterate, replayed and judged
+        x = np.clip(last[0], lo, hi)
+        law = model.control(x)
+        t_d = model.t_deployed(x)
+        ana = _run_law(p, law, model.t_end(x))
+        model.runs += 1
+        checks = _checks(p, ana, t_d)
+        violations = [c for c in checks if c["excess"] > FEASIBILITY_TOLERANCE]
+        res = None
+    else:
+        # the best pass: feasible first, then clear of every bound, converged, least objective
+        res, x, law, t_d, ana, checks, violations = min(passes, key=lambda q: q[0])[1]
     replay = _replay_summary(p, ana)
     outcome, _ = judge_control(
         p.system, law, p.omega_0, omega_reference=p.omega_0, initial_length=p.initial_length
     )
     replay["sizing_outcome"] = outcome
-    runs = model.runs + 1
+    model.runs += 1
+    if p.output_samples != REPLAY_SAMPLES:
+        # the run the result shows, on its own output grid (the verdict was on the replay)
+        ana = _run_law(p, law, model.t_end(x), samples=p.output_samples)
+        model.runs += 1
     worst = max(checks, key=lambda c: c["excess"]) if checks else None
     cv = max(0.0, worst["excess"]) if worst is not None else 0.0
     binding = max(violations, key=lambda c: c["excess"])["constraint"] if violations else None
-    solver_status = int(res.status)
-    if violations:
-        status = STATUS_INFEASIBLE
+    solver_status = -1 if res is None else int(res.status)
+    solver_message = "stopped before SLSQP ended" if res is None else str(res.message)
+    if stopped is not None:
+        code = STATUS_CANCELLED if stopped == "cancelled" else STATUS_TIME_LIMIT
+        where = f"after {iterations} iterations" if iterations else "before the first iteration"
+        if code == STATUS_CANCELLED:
+            message = f"Cancelled {where}; the best point so far"
+        else:
+            message = (
+                f"Stopped by the wall-time limit of {time_limit:g} s {where}; the best point "
+                "so far"
+            )
+        if violations:
+            message += f" misses {', '.join(sorted({v['constraint'] for v in violations}))}."
+        else:
+            message += " meets every constraint."
+    elif violations:
+        code = STATUS_INFEASIBLE
         v = max(violations, key=lambda c: c["excess"])
         if "arm_length_max" in v:
             what = (
@@ -1147,16 +1280,16 @@ def optimize(
         message = f"Infeasible: the binding constraint is {binding} ({what})"
         if active:
             message += f"; also at their bounds: {', '.join(active)}"
-        message += f". SLSQP: {res.message}"
+        message += f". SLSQP: {solver_message}"
     elif solver_status == 0:
-        status = STATUS_OPTIMAL
+        code = STATUS_OPTIMAL
         message = "Optimization terminated successfully; the replay meets every constraint."
     elif solver_status == 9:
-        status = STATUS_ITERATION_LIMIT
+        code = STATUS_ITERATION_LIMIT
         message = f"Iteration limit reached ({p.max_iterations}); the last point is feasible."
     else:
-        status = STATUS_STOPPED
-        message = f"SLSQP stopped: {res.message}; the last point meets every constraint."
+        code = STATUS_STOPPED
+        message = f"SLSQP stopped: {solver_message}; the last point meets every constraint."
     table = None
     if law.law == "table":
         table = {
@@ -1166,9 +1299,8 @@ def optimize(
         }
     x_si = _x_si(model, x)
     return OptimalResult(
-        status=status,
+        code=code,
         message=message,
-        success=status == STATUS_OPTIMAL,
         method=METHOD,
         objective=p.objective,
         fun=_objective_value(p, replay, t_d),
@@ -1176,7 +1308,7 @@ def optimize(
         control=law,
         table=table,
         iterations=iterations,
-        model_runs=runs,
+        model_runs=model.runs,
         constraint_violation=cv,
         violations=violations,
         binding_constraint=binding,
@@ -1184,11 +1316,35 @@ def optimize(
         history=history,
         replay=replay,
         solver_status=solver_status,
-        solver_message=str(res.message),
+        solver_message=solver_message,
         arm_model=p.system.arm_model,
         wall_time=time.perf_counter() - wall0,
+        limits=p.limits.as_dict() | {"torque_min": p.torque_min},
+        problem=_problem_settings(p, model, x),
         analytical=ana,
     )
+
+
+def _problem_settings(p: Problem, model: _Model, x: np.ndarray) -> dict[str, Any]:
+    """The problem's settings (SI) for the result, the derived ones filled in."""
+    return {
+        "objective": p.objective,
+        "variables": p.variables,
+        "knots": p.knots if p.variables == "table" else None,
+        "table_variable": p.table_variable if p.variables == "table" else None,
+        "knot_spacing": p.knot_spacing if p.variables == "table" else None,
+        "droop_parameters": list(p.droop_parameters) if p.variables == "droop" else None,
+        "omega_0": p.omega_0,
+        "initial_length": p.stowed_length,
+        "t_end": model.t_end(x),
+        "t_deployed": model.t_deployed(x),
+        "horizon": p.horizon,
+        "flywheel_inertia": p.flywheel_inertia,
+        "samples": p.samples,
+        "rtol": p.rtol,
+        "max_iterations": p.max_iterations,
+        "tolerance": p.tolerance,
+    }
 
 
 def _x_si(model: _Model, x: np.ndarray) -> np.ndarray:

@@ -46,6 +46,10 @@ Failure = Literal[
     "singular",  # analytical: the phase's equations of motion became singular
     "max_steps",  # analytical: the step budget (SPINWEB_MAX_STEPS) was spent
     "member_failed",  # FE ensemble: a member failed (its own failure is in members)
+    "infeasible",  # optimal control: the optimum's replay misses a constraint (it is named)
+    "not_converged",  # optimal control: the solver stopped short of optimality (feasible)
+    "max_iterations",  # optimal control: the iteration limit was reached (feasible)
+    "time_limit",  # optimal control: a wall-time limit stopped the solver
 ]
 FAILURES: tuple[str, ...] = Failure.__args__  # type: ignore[attr-defined]
 

@@ -9,7 +9,13 @@ For each cell (omega_max, r_h) of a grid, the least ``M_max`` of the droop law (
   ``criteria.horizon``).
 
 The least ``M_max`` is bracketed by doubling or halving from a dimensional guess and then
-bisected to a relative tolerance; the value returned is itself a success. The runs use the
+bisected to a relative tolerance; the value returned is itself a success.
+
+A ``table`` law (:class:`~spinweb.core.control.Control`) may replace the droop law: its
+torques are then a *shape*, scaled as a whole, and the search finds the least peak torque
+``max |M|`` of the scaled table that deploys the arms by the same test (``torque_max`` of a
+cell is that peak; the table's own ``torque_max``, if any, caps the search). The shape's
+abscissa is kept as given (seconds or metres) in every cell. The runs use the
 system's arm model (``"lagrange"`` unless it names ``"paper"``, the model of the paper's
 Fig. 14), which the result reports. The whole search of a cell is one compiled call
 (:func:`search_cell_jit`); cells run in parallel threads (the kernels release the GIL).
@@ -205,9 +211,11 @@ class SizingResult(Result):
     status: Status = Status.SUCCEEDED
     message: str = ""
     failure: str | None = None
+    law: str = "droop"  # the searched law: "droop" (M_max) or "table" (its peak torque)
+    control: Control | None = None  # the table whose shape was scaled
 
     def payload(self) -> dict[str, Any]:
-        """Cells, tolerance, criteria, arm model, wall time [s] and warnings."""
+        """Cells, tolerance, criteria, arm model, wall time [s], warnings, the searched law."""
         return {
             "cells": [c.to_dict() for c in self.cells],
             "tolerance": self.tolerance,
@@ -215,6 +223,8 @@ class SizingResult(Result):
             "arm_model": self.arm_model,
             "wall_time": self.wall_time,
             "warnings": list(self.warnings),
+            "law": self.law,
+            "control": None if self.control is None else self.control.as_request(),
         }
 
     def to_csv(self) -> str:
@@ -234,16 +244,34 @@ def cell_system(base: System, hub_radius: float) -> System:
         raise InvalidInput("hub_radius", f"{hub_radius:g} m: {exc.rule}") from exc
 
 
+def table_shape(control: Control) -> tuple[np.ndarray, float]:
+    """(packed law, peak |torque|) of a table whose torques the search scales: the packed
+    table with its shape (torques over their peak) appended after the torques."""
+    if control.law != "table":
+        raise InvalidInput("control.law", "must be 'table' (the droop law is the default)")
+    torques = np.asarray(control.knot_torques, dtype=float)
+    peak = float(np.max(np.abs(torques)))
+    if peak <= 0.0:
+        raise InvalidInput("control.knot_torques", "must not all be 0 (the search scales them)")
+    return np.concatenate([control.pack(), torques / peak]), peak
+
+
 def _cell_arrays(
-    system: System, omega_max: float, criteria: Criteria, flywheel: FlywheelSpec, rtol: float
+    system: System,
+    omega_max: float,
+    criteria: Criteria,
+    flywheel: FlywheelSpec,
+    rtol: float,
+    table: Control | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(y0, P, C, Kc, atol, t_max) of the judged droop runs of one cell."""
+    """(y0, P, C, Kc, atol, t_max) of the judged runs of one cell: droop runs, or runs of
+    ``table`` scaled."""
     J_f = flywheel.inertia_for(system)
-    control = Control("droop", torque_max=0.0, omega_max=omega_max)
+    control = Control("droop", torque_max=0.0, omega_max=omega_max) if table is None else table
     L0 = DEFAULT_INITIAL_FRACTION * system.H
     P = pack_system(system, omega_max, L0, J_f, None)
     P[K.P_DEPLOYED_FRACTION] = criteria.deployed_fraction
-    C = control.pack()
+    C = control.pack() if table is None else table_shape(table)[0]
     Kc = np.zeros(K.K_SIZE)
     Kc[K.K_ENABLED] = 1.0
     Kc[K.K_OMEGA_MIN] = criteria.omega_fraction * omega_max
@@ -299,12 +327,17 @@ def search_cell(
     flywheel: FlywheelSpec,
     tolerance: float = DEFAULT_TOLERANCE,
     rtol: float = DEFAULT_RTOL,
+    table: Control | None = None,
 ) -> Cell:
-    """Least M_max of the droop law for one (omega_max, system.hub_radius)."""
+    """Least M_max of the droop law for one (omega_max, system.hub_radius); with ``table``,
+    the least peak torque of that table scaled (``omega_0 = omega_max`` either way)."""
     omega_max = positive("omega_max", omega_max)
-    y0, P, C, Kc, atol, t_max = _cell_arrays(system, omega_max, criteria, flywheel, rtol)
+    y0, P, C, Kc, atol, t_max = _cell_arrays(system, omega_max, criteria, flywheel, rtol, table)
     J_f = float(P[K.P_JF])
     scale = inertia_initial(system) * omega_max * omega_max
+    cap = M_CAP_FACTOR * scale
+    if table is not None and table.torque_max is not None:
+        cap = min(cap, table.torque_max)
     res = np.empty(R_SIZE)
     search_cell_jit(
         y0,
@@ -316,21 +349,24 @@ def search_cell(
         atol,
         MAX_JUDGED_STEPS,
         tolerance,
-        GUESS_FACTOR * scale,
-        M_CAP_FACTOR * scale,
+        min(GUESS_FACTOR * scale, cap) if cap > 0.0 else GUESS_FACTOR * scale,
+        cap,
         res,
     )
     found = bool(res[R_FOUND] > 0.5)
     low_code = int(res[R_LOW_OUTCOME]) if math.isfinite(res[R_LOW_OUTCOME]) else K.CRIT_NONE
     wf0 = float(P[K.P_WF0])
     msg = ""
+    what = "M_max" if table is None else "peak table torque"
+    if found and res[R_TORQUE] > cap * (1.0 + 1e-12):
+        found = False  # the search's last doubling passed the table's torque limit
     if not found:
         msg = (
-            f"no M_max up to {M_CAP_FACTOR * scale:.3g} N m deploys the arms "
+            f"no {what} up to {cap:.3g} N m deploys the arms "
             f"(last outcome: {OUTCOMES.get(low_code, '?')})"
         )
     elif res[R_MONOTONE] < 0.5:
-        msg = "success is not monotone in M_max here: a probe disagreed with the bisection"
+        msg = f"success is not monotone in the {what} here: a probe disagreed with the bisection"
     return Cell(
         omega_max=omega_max,
         hub_radius=system.hub_radius,
@@ -376,6 +412,7 @@ def torque_power_search(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    table: Control | None = None,
 ) -> SizingResult:
     """The Fig. 14 search over the grid ``omega_max`` x ``hub_radius``.
 
@@ -398,6 +435,9 @@ def torque_power_search(
     cancel : callable() -> bool, optional
         Polled between cells; a cancelled search returns the cells searched so far with
         ``status = "cancelled"``.
+    table : Control, optional
+        A ``table`` law searched instead of the droop law: the least peak torque of its
+        scaled torques per cell (its ``torque_max``, if given, caps the search).
     """
     import time
 
@@ -407,6 +447,8 @@ def torque_power_search(
     if not 1e-6 <= tolerance <= 0.5:
         raise InvalidInput("tolerance", "must be between 1e-6 and 0.5")
     ws, rs, systems = check_axes(system, omega_max, hub_radius)
+    if table is not None:
+        table_shape(table)  # a table, not all zeros
     jobs = [(i, j) for i in range(len(ws)) for j in range(len(rs))]
     total = len(jobs)
     cells: list[Cell | None] = [None] * total
@@ -421,7 +463,7 @@ def torque_power_search(
             stop.set()
             return
         i, j = jobs[k]
-        cells[k] = search_cell(systems[j], ws[i], criteria, flywheel, tolerance, rtol)
+        cells[k] = search_cell(systems[j], ws[i], criteria, flywheel, tolerance, rtol, table)
 
     # compile (or load from cache) once before the threads start
     if total:
@@ -455,6 +497,8 @@ def torque_power_search(
         warnings=warnings,
         status=status,
         message=message,
+        law="droop" if table is None else "table",
+        control=table,
     )
 
 

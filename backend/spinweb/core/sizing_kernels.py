@@ -1,4 +1,10 @@
-"""Compiled search of one Fig. 14 cell (see :mod:`spinweb.core.sizing`)."""
+"""Compiled search of one Fig. 14 cell (see :mod:`spinweb.core.sizing`).
+
+The searched magnitude ``M`` is the droop law's stall torque ``M_max``, or for a ``table``
+law the peak |torque| of the table: the packed table then carries its shape (the torques over
+their peak) after the torques, ``C[C_TABLE + 2 K : C_TABLE + 3 K]``, and each run writes the
+torques ``M * shape`` (:func:`set_magnitude_jit`).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +12,7 @@ import numpy as np
 
 from ._numba import njit
 from .analytical import kernels as K
-from .control import C_TORQUE_MAX
+from .control import C_LAW, C_TABLE, C_TABLE_COUNT, C_TORQUE_MAX, LAW_TABLE
 
 MAX_RUNS = 200  # simulations per cell at most
 PROBE_FACTORS = np.array([1.0 + 1e-9, 1.5, 2.0, 4.0])  # x M_max: must all succeed (monotone)
@@ -32,9 +38,22 @@ R_SIZE = 15
 
 
 @njit(cache=True, nogil=True)
+def set_magnitude_jit(C, M):
+    """Write the searched magnitude: the droop law's ``M_max``, or a table's torques
+    ``M * shape`` (the shape packed after the torques, peak 1)."""
+    if int(C[C_LAW]) == LAW_TABLE:
+        n = int(C[C_TABLE_COUNT])
+        for i in range(n):
+            C[C_TABLE + n + i] = M * C[C_TABLE + 2 * n + i]
+    else:
+        C[C_TORQUE_MAX] = M
+
+
+@njit(cache=True, nogil=True)
 def judged_run_jit(M_max, y0, P, C, Kc, t_max, rtol, atol, max_steps, info):
-    """One droop run with ``M_max``, judged by the criteria; returns the outcome code."""
-    C[C_TORQUE_MAX] = M_max
+    """One run with the magnitude ``M_max`` (the droop law's stall torque, or a table's peak
+    torque), judged by the criteria; returns the outcome code."""
+    set_magnitude_jit(C, M_max)
     grid = np.empty(0)
     breaks = np.empty(0)
     out = np.empty((0, K.NOUT))

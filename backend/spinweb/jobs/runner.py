@@ -43,6 +43,9 @@ log = logging.getLogger("spinweb.jobs")
 FAILURE_MESSAGES = {
     "instability": "failed: numerical instability",
     "member_failed": "failed: an ensemble member failed",
+    "infeasible": "failed: infeasible",
+    "not_converged": "failed: not converged",
+    "max_iterations": "failed: iteration limit reached",
 }
 
 

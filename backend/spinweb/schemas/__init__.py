@@ -24,6 +24,7 @@ from .control import (
     NoControl,
     ScheduledControl,
     SpinUpControl,
+    TableControl,
 )
 from .errors import RequestInvalid, parse
 from .fe import FEEnsembleRequest, FERequest
@@ -76,5 +77,6 @@ __all__ = [
     "SizingResult",
     "SpinUpControl",
     "SystemSpec",
+    "TableControl",
     "parse",
 ]

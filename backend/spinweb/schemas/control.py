@@ -1,18 +1,23 @@
 """Hub control laws (docs/design.md §2), a union discriminated by ``law``.
 
 Each law takes its own parameters only; an unknown ``law`` or a parameter of another law is
-an error (422) that names the field.
+an error (422) that names the field. A ``table`` law's rules on its lists are checked here
+and named at the element: ``control.knots[3]`` (strictly increasing), ``control.knot_torques``
+(as many as the knots), ``control.knot_torques[1]`` (within ``torque_max``).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
+
+from spinweb.core.control import MAX_TABLE_KNOTS
 
 from .common import PI_10, Number, RequestModel
 
-LAWS = ("none", "droop", "spin_up", "scheduled")
+LAWS = ("none", "droop", "spin_up", "scheduled", "table")
 
 
 class _ControlBase(RequestModel):
@@ -85,10 +90,91 @@ class ScheduledControl(_ControlBase):
     )
 
 
+TABLE_EXAMPLE: dict[str, Any] = {
+    "law": "table",
+    "table_variable": "time",
+    "knots": [0.0, 10.0, 30.0, 50.0],
+    "knot_torques": [100.0, 300.0, 250.0, 0.0],
+}
+
+
+def _element_error(loc: tuple[str | int, ...], kind: str, msg: str, value: Any) -> ValidationError:
+    """A validation error at an element of the model (pydantic puts the model's path in
+    front of ``loc``)."""
+    detail = InitErrorDetails(type=PydanticCustomError(kind, msg), loc=loc, input=value)
+    return ValidationError.from_exception_data("TableControl", [detail])
+
+
+class TableControl(_ControlBase):
+    """Tabulated torque: piecewise-linear in time t (an open-loop history) or in the deployed
+    arm length L (a gain schedule, still a feedback law) through the knots; before the first
+    knot and after the last one the end value is held. The optimiser's answer
+    (``POST /api/v1/control/optimize``) has this form in its ``control``."""
+
+    law: Literal["table"] = Field(description="Control law [-]: 'table'.")
+    table_variable: Literal["time", "arm_length"] = Field(
+        "time",
+        description="The abscissa of the knots [-]: 'time' (t [s]) or 'arm_length' (the "
+        "deployed arm length L [m]; in the FE model the measured mean arm length).",
+    )
+    knots: list[Number] = Field(
+        min_length=2,
+        max_length=MAX_TABLE_KNOTS,
+        description=f"Knots [s or m]: 2 to {MAX_TABLE_KNOTS} finite values, >= 0, strictly "
+        "increasing.",
+        examples=[[0.0, 10.0, 30.0, 50.0]],
+    )
+    knot_torques: list[Number] = Field(
+        min_length=2,
+        max_length=MAX_TABLE_KNOTS,
+        description="Hub torque at each knot [N m], as many as the knots, finite; linear "
+        "between knots, the end values held outside them.",
+        examples=[[100.0, 300.0, 250.0, 0.0]],
+    )
+    torque_max: Number | None = Field(
+        None,
+        ge=0,
+        description="The motor's torque limit [N m], >= 0: every |knot_torques[i]| must be "
+        "within it; null: not checked.",
+    )
+
+    model_config = ConfigDict(json_schema_extra={"examples": [TABLE_EXAMPLE]})
+
+    @model_validator(mode="after")
+    def _table_rules(self) -> TableControl:
+        k, m = self.knots, self.knot_torques
+        if k[0] < 0.0:
+            unit = "s" if self.table_variable == "time" else "m"
+            raise _element_error(("knots", 0), "knot_range", f"must be 0 {unit} or greater", k[0])
+        for i in range(1, len(k)):
+            if not k[i] > k[i - 1]:
+                raise _element_error(
+                    ("knots", i), "knots_increasing", f"must be greater than knots[{i - 1}]", k[i]
+                )
+        if len(m) != len(k):
+            raise _element_error(
+                ("knot_torques",),
+                "table_length",
+                f"must have as many values as knots ({len(k)})",
+                len(m),
+            )
+        if self.torque_max is not None:
+            for i, v in enumerate(m):
+                if abs(v) > self.torque_max:
+                    raise _element_error(
+                        ("knot_torques", i),
+                        "torque_limit",
+                        f"must be within +-torque_max = {self.torque_max:g} N m",
+                        v,
+                    )
+        return self
+
+
 ControlSpec = Annotated[
-    NoControl | DroopControl | SpinUpControl | ScheduledControl,
+    NoControl | DroopControl | SpinUpControl | ScheduledControl | TableControl,
     Field(
         discriminator="law",
-        description="Hub control law [-], one of 'none', 'droop', 'spin_up', 'scheduled'.",
+        description="Hub control law [-], one of 'none', 'droop', 'spin_up', 'scheduled', "
+        "'table'.",
     ),
 ]

@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from .common import Number, RequestModel, ResultModel
+from .control import TableControl
 from .flywheel import TI_6AL_4V, MaterialSpec
 from .system import PAPER_FIGURE_SYSTEM, PAPER_SYSTEM, SystemSpec
 
@@ -140,6 +141,14 @@ class SizingRequest(_GridRequest):
         default_factory=lambda: SizingFlywheel(inertia=6.26),
         description="Flywheel of the power figures; default the paper's J_f = 6.26 kg m^2.",
     )
+    control: TableControl | None = Field(
+        None,
+        description="null (default): the droop law of Fig. 14, its stall torque M_max "
+        "searched. A 'table' law: its torques are a shape, scaled as a whole, and each cell's "
+        "torque_max is the least peak |torque| of the scaled table that deploys the arms by "
+        "the same criteria (the table's own torque_max, if given, caps the search; its knots "
+        "are kept as given in every cell) [-].",
+    )
 
     model_config = ConfigDict(json_schema_extra={"examples": [SIZING_EXAMPLE]})
 
@@ -181,6 +190,10 @@ class SizingResult(ResultModel):
     arm_model: str = Field(description="Arm model of the search, 'lagrange' or 'paper' [-].")
     wall_time: float = Field(description="Wall time of the search [s].")
     warnings: list[str] = Field(description="Cells not found or not monotone [-].")
+    law: str = Field("droop", description="The searched law, 'droop' or 'table' [-].")
+    control: dict | None = Field(
+        None, description="The table whose shape was scaled; null for the droop law [-]."
+    )
 
 
 class Requirements(RequestModel):

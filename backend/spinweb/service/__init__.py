@@ -18,6 +18,7 @@ mission sizing    :func:`mission`                 POST /sizing/mission, ``spinwe
 FE run            :func:`fe`                      job ``fe``, ``spinweb fe``
 FE ensemble       :func:`fe_ensemble`             job ``fe_ensemble``, ``fe --ensemble``
 FE size           :func:`estimate_fe`             job submission, ``spinweb fe --estimate``
+optimal control   :func:`optimize`                POST /control/optimize, ``optimize``, job
 a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 ================  ==============================  =========================================
 """
@@ -27,6 +28,7 @@ from .design import budgets, flywheel
 from .encode import dumps, dumps_str
 from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble, fe_params
 from .jobs import JobRun, check_job, run_job
+from .optimal import optimize
 from .sizing import mission, sizing
 
 __all__ = [
@@ -42,6 +44,7 @@ __all__ = [
     "fe_params",
     "flywheel",
     "mission",
+    "optimize",
     "run_job",
     "simulate",
     "sizing",

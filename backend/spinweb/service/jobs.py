@@ -14,10 +14,12 @@ from spinweb.core.result import Result
 from spinweb.schemas.errors import RequestInvalid
 from spinweb.schemas.fe import FEEnsembleRequest, FERequest
 from spinweb.schemas.jobs import JobCreate, parse_job
+from spinweb.schemas.optimal import OptimizeRequest
 from spinweb.schemas.sizing import SizingRequest
 
 from .errors import under
 from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble
+from .optimal import optimize, optimize_estimate, progress_text
 from .sizing import cell_estimate, sizing, sizing_inputs
 
 
@@ -59,10 +61,20 @@ def _sizing_estimate(req: SizingRequest, max_fe_node_steps: float | None) -> dic
     return cell_estimate(req)
 
 
+def _run_optimize(req: OptimizeRequest, job: JobRun) -> Result:
+    n = req.solver.max_iterations
+
+    def progress(iteration: int, value: float) -> None:
+        job.progress(min(iteration / n, 1.0), progress_text(req.objective, iteration, value, n))
+
+    return optimize(req, max_workers=job.workers, progress=progress, cancel=job.cancel)
+
+
 KINDS: dict[str, JobKind] = {
     "fe": JobKind(lambda req, limit: estimate_fe(req, limit), _run_fe),
     "fe_ensemble": JobKind(estimate_fe_ensemble, _run_fe_ensemble),
     "sizing": JobKind(_sizing_estimate, _run_sizing),
+    "optimize": JobKind(lambda req, limit: optimize_estimate(req), _run_optimize),
 }
 
 

@@ -9,11 +9,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from spinweb.core.mission import Mission, MissionResult, size_mission
+from spinweb.core.control import Control
 from spinweb.core.sizing import (
     Criteria,
     FlywheelSpec,
     SizingResult,
     check_axes,
+    table_shape,
     torque_power_search,
 )
 from spinweb.core.system import System
@@ -48,6 +50,7 @@ class SizingInputs:
     system: System
     criteria: Criteria
     flywheel: FlywheelSpec
+    table: Control | None = None
 
 
 def sizing_inputs(req: SizingRequest) -> SizingInputs:
@@ -69,7 +72,13 @@ def sizing_inputs(req: SizingRequest) -> SizingInputs:
         )
     with reported():  # omega_max[i], hub_radius[j]
         check_axes(system, req.omega_max, req.hub_radius)
-    return SizingInputs(system, criteria, spec)
+    table = None
+    if req.control is not None:
+        with reported(("control",)):
+            table = req.control.to_core()
+        with reported():  # control.knot_torques: not all zeros
+            table_shape(table)
+    return SizingInputs(system, criteria, spec, table)
 
 
 def sizing(
@@ -96,6 +105,7 @@ def sizing(
             workers=workers,
             progress=progress,
             cancel=cancel,
+            table=inp.table,
         )
 
 

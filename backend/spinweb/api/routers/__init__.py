@@ -1,1 +1,1 @@
-"""Routers by resource: health, analytical, budgets, flywheel."""
+"""Routers by resource: health, analytical, budgets, flywheel, sizing, control, jobs, fe."""
