@@ -115,11 +115,13 @@ class FERequest(RequestModel):
         description="Stiffness-proportional damping, a fraction of critical at the mesh's top "
         "frequency [-], in [0, 1).",
     )
-    mass_damping: Number = Field(
-        _D["mass_damping"],
+    mass_damping: Number | None = Field(
+        None,
         **_range("mass_damping"),
         description=f"Rate c of the damping of the free nodes' motion relative to their rigid "
-        f"rotation [1/s], 0 to {_fe.MAX_MASS_DAMPING:g}.",
+        f"rotation [1/s], 0 to {_fe.MAX_MASS_DAMPING:g}; absent or null: the deployment's "
+        f"default, {_fe.DEFAULT_MASS_DAMPING:g} for the web ('one_step', 'two_step'), "
+        f"{_fe.DEFAULT_MASS_DAMPING_ARMS:g} for 'arms' (GET /api/v1/fe/defaults).",
     )
     contact_friction: Number | None = Field(
         _D["contact_friction"],
@@ -172,8 +174,11 @@ class FERequest(RequestModel):
         return data
 
     def to_params(self) -> dict[str, Any]:
-        """The params dict of :meth:`spinweb.core.fe.FEParams.from_dict` (every field set)."""
-        return self.model_dump()
+        """The params dict of :meth:`spinweb.core.fe.FEParams.from_dict`: the fields the
+        request gave (an explicit ``contact_friction`` null among them); the core fills the
+        others from :func:`spinweb.core.fe.params.defaults` for the request's deployment, so
+        a default that depends on the deployment (``mass_damping``) is the right one."""
+        return self.model_dump(exclude_unset=True)
 
 
 class FEEnsembleRequest(RequestModel):

@@ -44,6 +44,8 @@ STATISTICS = (
     "taut_fraction_final",
     "alpha_final",
     "nodes_wound_back",
+    "energy_balance_max",
+    "momentum_balance_max",
 )
 SUMMARY_UNITS = {
     "t_deployed": "s",
