@@ -276,10 +276,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     from spinweb import service
     from spinweb.progress import ProgressBar
+    from spinweb.schemas import parse
     from spinweb.schemas.optimal import OptimizeRequest
     from spinweb.service.optimal import optimize_inputs, progress_text
-
-    from spinweb.schemas import parse
 
     data = _read_json(args.request)
     if args.workers is not None and isinstance(data, dict):
@@ -292,7 +291,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         if req.missing():
             optimize_inputs(req)
     bar = ProgressBar(f"optimize {req.objective}", bar=False)
-    bar.update(0.0, "starting (the start law, the least droop law if asked)")
+    bar.update(0.0, "starting (the start law; the least droop law when the limits come from it)")
     stop = threading.Event()
 
     def progress(iteration: int, value: float) -> None:

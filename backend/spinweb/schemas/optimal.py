@@ -1,9 +1,11 @@
 """Request and result of ``POST /api/v1/control/optimize``, ``spinweb optimize`` and jobs of
 kind ``optimize`` (docs/optimal.md).
 
-The shortest request is the system, ``omega_0`` and the limits the hardware sets (or
-``limits_from: "least_droop"``: the limits of the sizing search's least droop law for this
-cell, the figures an optimum is to beat); everything else has the default of the core
+The shortest request is the system and ``omega_0``: without a torque limit the limits are
+those of the sizing search's least droop law for this cell (``limits_from: "least_droop"``,
+the figures an optimum is to beat), so it answers the least hub energy law that deploys as
+fast as that law within its peak torque and power. Give ``limits.torque_max`` (and a deadline)
+for the hardware's own limits; everything else has the default of the core
 (:class:`spinweb.core.optimal.Problem`).
 """
 
@@ -11,14 +13,15 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from spinweb.core.analytical import MAX_RATE
 from spinweb.core.optimal import MAX_KNOTS
 
 from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
-from .control import ControlSpec, DroopControl
-from .errors import error
+from .control import LAWS, ControlSpec, DroopControl
+from .errors import error, union_tags
 from .system import PAPER_SYSTEM, SystemSpec
 
 OPTIMIZE_EXAMPLE: dict[str, Any] = {
@@ -44,7 +47,8 @@ class OptimizeLimits(RequestModel):
     torque_max: Number | None = Field(
         None,
         gt=0,
-        description="Largest hub torque M_max [N m], > 0; required unless limits_from.",
+        description="Largest hub torque M_max [N m], > 0; absent (and no limits_from): the "
+        "limits are the least droop law's (limits_from 'least_droop').",
         examples=[390.0],
     )
     torque_min: Number | None = Field(
@@ -63,8 +67,8 @@ class OptimizeLimits(RequestModel):
     t_deployed_max: Number | None = Field(
         None,
         gt=0,
-        description="L >= 0.95 H by this time [s], > 0; required unless the objective is "
-        "'time' (there it bounds T) or limits_from.",
+        description="L >= 0.95 H by this time [s], > 0; required with torque_max unless the "
+        "objective is 'time' (there it bounds T) or limits_from is set.",
         examples=[30.0],
     )
     hold_deployed: bool = Field(
@@ -168,7 +172,8 @@ class OptimizeRequest(RequestModel):
         description="'least_droop': the limits not given are those of the sizing search's "
         "least droop law for (omega_0, system.hub_radius): its peak torque and hub power, "
         "its deployment time t_1 as the deadline, the hub margin omega_0/20, no coil-back; "
-        "the result's 'reference' holds that law [-].",
+        "the result's 'reference' holds that law. null (default): 'least_droop' when "
+        "limits.torque_max is not given, else only the limits given [-].",
     )
     variables: Literal["table", "droop"] = Field(
         "table",
@@ -187,11 +192,17 @@ class OptimizeRequest(RequestModel):
         max_length=3,
         description="variables 'droop': which of its parameters are optimised [-].",
     )
-    initial: ControlSpec | list[Number] | None = Field(
+    initial: ControlSpec | None = Field(
         None,
-        description="Start of a table: a law (its torque at each knot's time, or when L first "
-        "reaches it) or the knot torques [N m]; null: the droop law stalling at torque_max, "
+        description="Start of a table: a law, read at each knot's time (or when L first "
+        "reaches it); null (and no initial_torques): the droop law stalling at torque_max, "
         "M = torque_max (1 - omega_h / omega_0).",
+    )
+    initial_torques: list[Number] | None = Field(
+        None,
+        min_length=2,
+        description="Start of a table: the knot torques themselves [N m], one per knot; not "
+        "with initial.",
     )
     t_initial: Number | None = Field(
         None, gt=0, description="'time': the first guess of T [s]; null: the start's own."
@@ -241,6 +252,17 @@ class OptimizeRequest(RequestModel):
                 data = {**data, "limits": {**lim, "omega_margin": float(w0) / 20.0}}
         return data
 
+    @model_validator(mode="after")
+    def _one_start(self) -> OptimizeRequest:
+        if self.initial is not None and self.initial_torques is not None:
+            detail = InitErrorDetails(
+                type=PydanticCustomError("one_start", "must not be given with initial"),
+                loc=("initial_torques",),
+                input=self.initial_torques,
+            )
+            raise ValidationError.from_exception_data("OptimizeRequest", [detail])
+        return self
+
     @property
     def variable_count(self) -> int:
         """Decision variables of the problem: knots (or droop parameters), plus T for
@@ -248,20 +270,32 @@ class OptimizeRequest(RequestModel):
         n = self.table.knots if self.variables == "table" else len(self.droop_parameters)
         return n + (1 if self.objective in ("time", "power_peak") else 0)
 
-    def missing(self) -> list[dict[str, Any]]:
-        """The limits a request without ``limits_from`` must give (422 errors)."""
+    @property
+    def limits_source(self) -> Literal["least_droop"] | None:
+        """Where the limits not given come from: ``limits_from``, or ``"least_droop"`` when
+        neither it nor ``limits.torque_max`` is given (the shortest request)."""
         if self.limits_from is not None:
+            return self.limits_from
+        return "least_droop" if self.limits.torque_max is None else None
+
+    def missing(self) -> list[dict[str, Any]]:
+        """The limits a request with its own torque limit must give (422 errors)."""
+        if self.limits_source is not None or self.objective == "time":
             return []
         out = []
-        if self.limits.torque_max is None:
+        if self.limits.t_deployed_max is None:
             out.append(
                 error(
-                    ("limits", "torque_max"),
-                    "is required (the motor's torque limit), or set limits_from: 'least_droop'",
+                    ("limits", "t_deployed_max"),
+                    f"is required for the {self.objective!r} objective with a torque_max "
+                    "(the deadline), or set limits_from: 'least_droop'",
                     "missing",
                 )
             )
         return out
+
+
+union_tags("initial", LAWS)  # initial.knots[2], not initial.table.knots[2]
 
 
 class OptimizeResult(ResultModel):
@@ -277,8 +311,9 @@ class OptimizeResult(ResultModel):
         "success [-]."
     )
     success: bool = Field(description="status == 'succeeded' [-].")
-    message: str = Field(description="How it ended; an infeasible problem names the binding "
-                         "constraint [-].")
+    message: str = Field(
+        description="How it ended; an infeasible problem names the binding constraint [-]."
+    )
     code: int = Field(
         description="0 optimal, 1 iteration limit, 2 infeasible, 3 stopped, 4 cancelled, "
         "5 time limit [-]."

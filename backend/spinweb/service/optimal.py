@@ -60,7 +60,8 @@ class OptimizeInputs:
 
 def optimize_inputs(req: OptimizeRequest, *, max_workers: int | None = None) -> OptimizeInputs:
     """The core :class:`Problem` of a validated request (errors at their fields); with
-    ``limits_from``, the sizing search's least droop law is found first (one sizing cell)."""
+    ``limits_from`` (or without a torque limit), the sizing search's least droop law is found
+    first (one sizing cell)."""
     missing = req.missing()
     if missing:
         raise RequestInvalid(missing)
@@ -68,7 +69,7 @@ def optimize_inputs(req: OptimizeRequest, *, max_workers: int | None = None) -> 
         system = req.system.to_core()
     given = req.limits.model_dump()
     reference = None
-    if req.limits_from == "least_droop":
+    if req.limits_source == "least_droop":
         with reported():  # omega_0: no droop law deploys from there
             reference = least_droop(system, req.omega_0, with_horizon(None, req.horizon))
         # the limits not given (or given as null, omega_margin aside) are the law's
@@ -79,12 +80,13 @@ def optimize_inputs(req: OptimizeRequest, *, max_workers: int | None = None) -> 
     with reported():  # Limits names its fields limits.*
         limits = Limits(**given)
     initial: Any = None
-    if req.initial is not None:
-        if isinstance(req.initial, list):
-            initial = list(req.initial)
-        else:
-            with reported(("initial",)):
-                initial = req.initial.to_core()
+    rename = dict(_RENAME)
+    if req.initial_torques is not None:
+        initial = list(req.initial_torques)
+        rename["initial"] = ("initial_torques",)
+    elif req.initial is not None:
+        with reported(("initial",)):
+            initial = req.initial.to_core()
     droop = None
     if req.droop is not None:
         with reported(("droop",)):
@@ -93,7 +95,7 @@ def optimize_inputs(req: OptimizeRequest, *, max_workers: int | None = None) -> 
     if max_workers is not None:
         workers = max(1, min(workers, max_workers))
     fw = None if req.flywheel is None else req.flywheel.inertia
-    with reported(rename=_RENAME):
+    with reported(rename=rename):
         problem = Problem(
             system=system,
             limits=limits,

@@ -8,8 +8,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from spinweb.core.mission import Mission, MissionResult, size_mission
 from spinweb.core.control import Control
+from spinweb.core.mission import Mission, MissionResult, size_mission
 from spinweb.core.sizing import (
     Criteria,
     FlywheelSpec,
