@@ -43,6 +43,16 @@ export const SUMMARY_COLUMNS = [
   },
 ];
 
+/** "M(t), 20 knots to 57.27 s, peak 324.4 N m" for a table law. */
+export function tableText(c) {
+  const k = Array.isArray(c.knots) ? c.knots : [];
+  const m = Array.isArray(c.knot_torques) ? c.knot_torques.filter((v) => typeof v === 'number') : [];
+  const peak = m.length ? Math.max(...m.map(Math.abs)) : null;
+  const x = c.table_variable === 'arm_length' ? 'L' : 't';
+  const end = k.length ? ` to ${fmt(k[k.length - 1])} ${x === 'L' ? 'm' : 's'}` : '';
+  return `M(${x}), ${k.length} knots${end}${peak != null ? `, peak ${fmt(peak)} N m` : ''}`;
+}
+
 /** The failure flags of a summary, as short texts. */
 export function flags(r) {
   const f = [];
@@ -142,6 +152,7 @@ export function create(section, { saveURL, params }) {
     if (c.law === 'droop') parts.push(`M_max ${fmt(c.torque_max)} N m, ω_max ${fmt(c.omega_max)} rad/s${c.off_time != null ? `, off ${fmt(c.off_time)} s` : ''}`);
     if (c.law === 'spin_up') parts.push(`ω_max ${fmt(c.omega_max)} rad/s, Δt ${fmt(c.ramp_time)} s`);
     if (c.law === 'scheduled') parts.push(`M ${fmt(c.torque)} N m to ${fmt(c.until_fraction)} H`);
+    if (c.law === 'table') parts.push(tableText(c));
     const rest = form.changes((k) => k.startsWith('control.') || k === 'flywheel.enabled' || k.startsWith('flywheel.'));
     if (body.flywheel) rest.push(`flywheel J_f ${fmt(body.flywheel.inertia)} kg m²`);
     return [...parts, ...rest].join(' · ');

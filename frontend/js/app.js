@@ -1,12 +1,13 @@
-// spinweb page: tabs, URL state (shareable, reload restores), health, the four panels.
+// spinweb page: tabs, URL state (shareable, reload restores), health, the panels.
 import { get, setApiKey, apiKey } from './api.js';
 import { debounce } from './util.js';
 import * as analytical from './analytical.js';
 import * as budgets from './budgets.js';
 import * as sizing from './sizing.js';
 import * as fe from './fe.js';
+import * as optimal from './optimal.js';
 
-const PANELS = { analytical, budgets, sizing, fe };
+const PANELS = { analytical, budgets, sizing, optimal, fe };
 const panels = {};
 let current = null;
 
@@ -33,6 +34,13 @@ function show(name, { focus = false } = {}) {
   }
   panels[name].onShow();
   writeURL();
+}
+
+/** Fill panel `name`'s form with `values` ({field key: raw text}) and show it. */
+function sendTo(name, values) {
+  if (!panels[name]?.receive) return;
+  panels[name].receive(values);
+  show(name);
 }
 
 function tabs() {
@@ -89,7 +97,7 @@ function start() {
   const params = new URLSearchParams(location.search);
   for (const [name, mod] of Object.entries(PANELS)) {
     const section = document.getElementById(`panel-${name}`);
-    panels[name] = mod.create(section, { saveURL, params });
+    panels[name] = mod.create(section, { saveURL, params, sendTo });
     panels[name].section = section;
   }
   tabs();

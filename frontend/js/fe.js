@@ -2,7 +2,7 @@
 // model for the same input, explain its verdicts, show its numerical error, and animate the
 // web in 3D (cables coloured taut or slack) from the result's snapshots.
 import { get, getText, post } from './api.js';
-import { ROWS, SUMMARY_COLUMNS } from './analytical.js';
+import { ROWS, SUMMARY_COLUMNS, tableText } from './analytical.js';
 import { Form, PI10, controlFields, matchPreset, simulationFields, systemFields } from './form.js';
 import { button, buttons, dataTable, scaffold, setEnabled, statusLine, warningsList } from './layout.js';
 import { CONFIG, baseLayout, react, stacked } from './plots.js';
@@ -90,6 +90,7 @@ export function caseText(kind, p, defaults = null) {
   if (!p) return '…';
   if (kind === 'sizing') return `sizing · ${(p.omega_max || []).length} × ${(p.hub_radius || []).length} cells`;
   if (kind === 'fe_ensemble') return `ensemble of ${p.members ?? 8} · ${caseText('fe', p.fe, defaults)}`;
+  if (kind === 'optimize') return `optimize · ${p.objective || 'energy_hub'} · ${p.table?.knots ?? 20} knots`;
   const parts = [DEPLOYMENT_TEXT[p.deployment || 'one_step'] || p.deployment];
   if (p.deployment === 'two_step' && p.release_time != null) parts[0] += `, release ${fmt(p.release_time)} s`;
   parts.push(p.deployment === 'arms' ? `${p.arm_elements ?? 'default'} elements/arm` : `w ${p.mesh_width ?? 'default'} m`);
@@ -98,6 +99,7 @@ export function caseText(kind, p, defaults = null) {
   if (c.law === 'droop') parts.push(`droop ${fmt(c.torque_max)} N m, ω_max ${fmt(c.omega_max)}`);
   else if (c.law === 'spin_up') parts.push(`spin-up to ${fmt(c.omega_max)} in ${fmt(c.ramp_time)} s`);
   else if (c.law === 'scheduled') parts.push(`${fmt(c.torque)} N m to ${fmt(c.until_fraction)} H`);
+  else if (c.law === 'table') parts.push(`table ${tableText(c)}`);
   else if (c.law) parts.push(c.law === 'none' ? 'no control' : c.law);
   if (defaults) {
     const set = SETTING_TEXT.filter(([k]) => k in p && p[k] !== defaults[k])
@@ -755,6 +757,18 @@ export function create(section, { saveURL, params }) {
   loadDefaults();
   return {
     form,
+    /** Inputs from another panel ({field key: raw text}: the Optimal control panel's
+     * system, omega_0 and law); the URL's pending inputs give way to them. */
+    receive(values) {
+      pendingURL = null;
+      for (const [k, v] of Object.entries(values)) form.set(k, v);
+      form.clearErrors();
+      form.refresh();
+      syncPreset();
+      saveURL();
+      estimate();
+      status.ok('The form holds the optimal law from the Optimal control panel: check the deployment and submit.');
+    },
     urlEntries: () => {
       // until the defaults are there, keep the URL's own f.* entries
       const own = pendingURL ? [...pendingURL.entries()].filter(([k]) => k.startsWith('f.')) : form.urlEntries();

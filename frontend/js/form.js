@@ -2,7 +2,7 @@
 // the server's 422 messages shown at their field, and URL round-trips of the raw inputs.
 import { el, parseNumber } from './util.js';
 
-const LAW_TAGS = new Set(['none', 'droop', 'spin_up', 'scheduled']);
+const LAW_TAGS = new Set(['none', 'droop', 'spin_up', 'scheduled', 'table']);
 
 function setPath(obj, path, value) {
   const parts = path.split('.');
@@ -339,6 +339,7 @@ export const LAWS = [
   ['none', 'none (M = 0)'],
   ['spin_up', 'spin-up ramp'],
   ['scheduled', 'scheduled'],
+  ['table', 'table M(t) or M(L)'],
 ];
 
 export function controlFields(d = {}) {
@@ -351,6 +352,12 @@ export function controlFields(d = {}) {
     { key: 'control.ramp_time', label: 'Ramp time', sym: 'Δt', unit: 's', def: '75', when: law('spin_up') },
     { key: 'control.torque', label: 'Torque', sym: 'M', unit: 'N m', def: '126', when: law('scheduled') },
     { key: 'control.until_fraction', label: 'Until L =', sym: 'f H', unit: '–', def: '0.95', when: law('scheduled') },
+    {
+      key: 'control.table_variable', label: 'Table of', unit: '–', def: 'time', type: 'select', when: law('table'),
+      options: [['time', 'time t (open loop)'], ['arm_length', 'arm length L (feedback)']],
+    },
+    { key: 'control.knots', label: 'Knots', unit: 's or m', def: '0, 10, 30, 50', type: 'list', when: law('table'), help: 'increasing; t [s] or L [m] (the FE model: its measured mean L)' },
+    { key: 'control.knot_torques', label: 'Torques at the knots', unit: 'N m', def: '100, 300, 250, 0', type: 'list', when: law('table'), help: 'linear between knots, the end values held; the Optimal control panel sends its table here' },
   ];
 }
 
@@ -359,6 +366,7 @@ const LAW_HELP = {
   none: 'free deployment: give ω_0',
   spin_up: 'ω_h linear from ω_0 to ω_max over Δt, then held',
   scheduled: 'constant M until L = f H, then 0',
+  table: 'M piecewise-linear through the knots, end values held',
 };
 function lawHelp(r) {
   return LAW_HELP[r['control.law']] || '';
