@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 from spinweb.cli import main
 
 PI_10 = math.pi / 10.0
 SYSTEM = {"hub_mass": 100.0, "hub_radius": 6.3, "web_side": 100.0, "web_mass": 122.0,
           "corner_mass": 1.0}  # fmt: skip
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "optimize_least_energy.json"
 
 
 def _req(tmp_path, body):
@@ -20,9 +22,11 @@ def _req(tmp_path, body):
 
 
 def test_shortest_request_writes_the_result_the_table_and_the_control(tmp_path, capsys):
-    """System and omega_0 only: the least hub energy under the least droop law's limits; the
-    --control file is a control that ``spinweb simulate`` runs to the same deployment."""
-    req = _req(tmp_path, {"system": SYSTEM, "omega_0": PI_10})
+    """System and omega_0 only (examples/optimize_least_energy.json): the least hub energy
+    under the least droop law's limits; the --control file is a control that ``spinweb
+    simulate`` runs to the same deployment."""
+    req = str(EXAMPLE)
+    assert json.loads(EXAMPLE.read_text()) == {"system": SYSTEM, "omega_0": PI_10}
     out, csv, ctl = tmp_path / "out.json", tmp_path / "t.csv", tmp_path / "c.json"
     args = ["optimize", req, "-o", str(out), "--csv", str(csv), "--control", str(ctl)]
     assert main(args) == 0
