@@ -470,7 +470,7 @@ class OptimalResult(Result):
     arm_model: str
     wall_time: float
     # a default, and after the fields without one: the contract's Result.table() is a method
-    table: dict[str, Any] | None = None
+    table: dict[str, Any] | None = None  # type: ignore[assignment]
     limits: dict[str, Any] = field(default_factory=dict)
     problem: dict[str, Any] = field(default_factory=dict)
     reference: dict[str, Any] | None = None
@@ -1259,8 +1259,7 @@ def optimize(
             message = f"Cancelled {where}; the best point so far"
         else:
             message = (
-                f"Stopped by the wall-time limit of {time_limit:g} s {where}; the best point "
-                "so far"
+                f"Stopped by the wall-time limit of {time_limit:g} s {where}; the best point so far"
             )
         if violations:
             message += f" misses {', '.join(sorted({v['constraint'] for v in violations}))}."

@@ -174,7 +174,6 @@ ControlSpec = Annotated[
     NoControl | DroopControl | SpinUpControl | ScheduledControl | TableControl,
     Field(
         discriminator="law",
-        description="Hub control law [-], one of 'none', 'droop', 'spin_up', 'scheduled', "
-        "'table'.",
+        description="Hub control law [-], one of 'none', 'droop', 'spin_up', 'scheduled', 'table'.",
     ),
 ]
