@@ -71,7 +71,7 @@ export function create(section, { saveURL, params, sendTo }) {
         title: 'Limits',
         fields: [
           { key: 'limits.from', label: 'Limits of the least droop law', unit: '–', def: 'true', type: 'checkbox', send: false, help: 'the sizing search\'s least M_max for this cell: its peak torque and power, its t₁ as the deadline; a value given below overrides' },
-          { key: 'limits.torque_max', label: 'Torque limit', sym: 'M<sub>max</sub>', unit: 'N m', def: '', optional: true, omitEmpty: true, placeholderFn: placeholder('required') },
+          { key: 'limits.torque_max', label: 'Torque limit', sym: 'M<sub>max</sub>', unit: 'N m', def: '', optional: true, omitEmpty: true, placeholder: 'least droop', help: 'empty: the least droop law\'s limits, whether ticked or not' },
           { key: 'limits.power_max', label: 'Power limit', sym: 'P<sub>max</sub>', unit: 'W', def: '', optional: true, omitEmpty: true, placeholderFn: placeholder('none') },
           { key: 'limits.t_deployed_max', label: 'Deployed by', sym: 't<sub>d</sub>', unit: 's', def: '', optional: true, omitEmpty: true, placeholderFn: (r) => (fromLeast(r) ? 'least droop t₁' : (r.objective === 'time' ? 'none' : 'required')) },
           { key: 'limits.omega_margin', label: 'Hub rate above', sym: 'ω<sub>h,min</sub>', unit: 'rad/s', def: '', optional: true, omitEmpty: true, placeholder: 'ω₀/20', help: '"none": no margin' },
