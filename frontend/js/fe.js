@@ -90,7 +90,6 @@ export function caseText(kind, p, defaults = null) {
   if (!p) return '…';
   if (kind === 'sizing') return `sizing · ${(p.omega_max || []).length} × ${(p.hub_radius || []).length} cells`;
   if (kind === 'fe_ensemble') return `ensemble of ${p.members ?? 8} · ${caseText('fe', p.fe, defaults)}`;
-  if (kind === 'optimize') return `optimize · ${p.objective || 'energy_hub'} · ${p.table?.knots ?? 20} knots`;
   const parts = [DEPLOYMENT_TEXT[p.deployment || 'one_step'] || p.deployment];
   if (p.deployment === 'two_step' && p.release_time != null) parts[0] += `, release ${fmt(p.release_time)} s`;
   parts.push(p.deployment === 'arms' ? `${p.arm_elements ?? 'default'} elements/arm` : `w ${p.mesh_width ?? 'default'} m`);
