@@ -18,6 +18,7 @@ mission sizing    :func:`mission`                 POST /sizing/mission, ``spinwe
 FE run            :func:`fe`                      job ``fe``, ``spinweb fe``
 FE ensemble       :func:`fe_ensemble`             job ``fe_ensemble``, ``fe --ensemble``
 FE size           :func:`estimate_fe`             job submission, ``spinweb fe --estimate``
+optimal control   :func:`optimize`                POST /control/optimize, ``optimize``, job
 a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 ================  ==============================  =========================================
 """
@@ -35,6 +36,7 @@ from .fe import (
     write_fe_vtk,
 )
 from .jobs import JobRun, check_job, run_job
+from .optimal import optimize
 from .sizing import mission, sizing
 
 __all__ = [
@@ -51,6 +53,7 @@ __all__ = [
     "fe_vtk_zip",
     "flywheel",
     "mission",
+    "optimize",
     "run_job",
     "simulate",
     "sizing",

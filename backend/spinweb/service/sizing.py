@@ -8,12 +8,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from spinweb.core.control import Control
 from spinweb.core.mission import Mission, MissionResult, size_mission
 from spinweb.core.sizing import (
     Criteria,
     FlywheelSpec,
     SizingResult,
     check_axes,
+    table_shape,
     torque_power_search,
 )
 from spinweb.core.system import System
@@ -47,6 +49,7 @@ class SizingInputs:
     system: System
     criteria: Criteria
     flywheel: FlywheelSpec
+    table: Control | None = None
 
 
 def sizing_inputs(req: SizingRequest, problems: Problems | None = None) -> SizingInputs:
@@ -74,9 +77,16 @@ def sizing_inputs(req: SizingRequest, problems: Problems | None = None) -> Sizin
     if system is not None:
         with problems.check():  # omega_max[i], hub_radius[j]
             check_axes(system, req.omega_max, req.hub_radius)
+    table = None
+    if req.control is not None:
+        with problems.check(("control",)):
+            table = req.control.to_core()
+        if table is not None:
+            with problems.check():  # control.knot_torques: not all zeros
+                table_shape(table)
     problems.raise_any()
     assert system is not None and criteria is not None and spec is not None
-    return SizingInputs(system, criteria, spec)
+    return SizingInputs(system, criteria, spec, table)
 
 
 def sizing(
@@ -104,6 +114,7 @@ def sizing(
             workers=workers,
             progress=progress,
             cancel=cancel,
+            table=inp.table,
         )
 
 
