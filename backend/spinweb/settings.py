@@ -28,6 +28,8 @@ variable                   meaning (default)
 ``SPINWEB_MAX_RESULT_BYTES`` largest stored job result (268435456); larger: the job fails
 ``SPINWEB_JOB_THREADS``      threads of a sizing or fe_ensemble job (cores / SPINWEB_WORKERS, >= 1)
 ``SPINWEB_QUEUE_POLL_INTERVAL`` longest wait [s] of an idle worker between queue polls (1)
+``SPINWEB_MAX_DISPERSION_MEMBERS`` most members of a dispersion study (100000, the hard limit)
+``SPINWEB_DISPERSION_CHUNK``  analytical members per queue task of a dispersion job (500)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -47,6 +49,11 @@ from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from .schemas.common import MAX_SAMPLES, MAX_T_END
+
+try:
+    from spinweb.core.dispersion import MAX_MEMBERS as MAX_DISPERSION_MEMBERS
+except ImportError:  # pragma: no cover
+    MAX_DISPERSION_MEMBERS = 100_000
 
 
 class Settings(BaseSettings):
@@ -154,6 +161,21 @@ class Settings(BaseSettings):
         ge=1,
         description="Threads of one sizing or fe_ensemble job [-]; unset: cores / SPINWEB_WORKERS, "
         "at least 1.",
+    )
+    max_dispersion_members: int = Field(
+        MAX_DISPERSION_MEMBERS,
+        ge=1,
+        le=MAX_DISPERSION_MEMBERS,
+        description="Most members of a dispersion study [-]; more are refused with 422.",
+    )
+    dispersion_chunk: int = Field(
+        500,
+        ge=1,
+        le=MAX_DISPERSION_MEMBERS,
+        description=(
+            "Analytical members per queue task of a dispersion job [-] (about 1-2 s of work "
+            "at 500); FE members run one per task."
+        ),
     )
     queue_poll_interval: float = Field(
         1.0,

@@ -29,7 +29,7 @@ NOMINAL = {"paper": 66.0, "lagrange": 450.0}  # about 8 % and 9 % above the leas
 def study(arm_model: str, sampling: str, members: int) -> dict:
     m_h, J_h, M = 100.0, 0.5 * 100.0 * 6.3**2, NOMINAL[arm_model]
     return {
-        "kind": "analytical",
+        "model": "analytical",
         "base": {
             "system": {
                 "hub_mass": m_h,

@@ -58,7 +58,7 @@ CRITERIA = {"deployed_fraction": 0.7, "horizon": 1.5, "taut_fraction": 0.12}
 def fe_study():
     st = Study.from_dict(
         {
-            "kind": "fe",
+            "model": "fe",
             "base": small(),
             "dispersed": DISPERSED,
             "members": 2,
@@ -128,10 +128,10 @@ def test_fe_members_are_the_fe_runs_of_their_requests(fe_study):
 
 
 def test_fe_taut_fraction_defaults_to_the_runs_deployed_flag_and_can_be_turned_off():
-    st = Study.from_dict({"kind": "fe", "base": small(), "dispersed": DISPERSED})
+    st = Study.from_dict({"model": "fe", "base": small(), "dispersed": DISPERSED})
     assert st.criteria.taut_fraction == 0.9 and st.members == 16
     st = Study.from_dict(
-        {"kind": "fe", "base": small(), "dispersed": DISPERSED, "criteria": {"taut_fraction": None}}
+        {"model": "fe", "base": small(), "dispersed": DISPERSED, "criteria": {"taut_fraction": None}}
     )
     assert st.criteria.taut_fraction is None
 
@@ -178,7 +178,7 @@ def test_fe_taut_fraction_defaults_to_the_runs_deployed_flag_and_can_be_turned_o
 )
 def test_fe_limits(item, field, words):
     with pytest.raises(InvalidInput) as e:
-        Study.from_dict({"kind": "fe", "base": small(), "dispersed": [item]})
+        Study.from_dict({"model": "fe", "base": small(), "dispersed": [item]})
     assert e.value.field == field and words in e.value.rule, (e.value.field, e.value.rule)
 
 
@@ -186,7 +186,7 @@ def test_fe_deadline_within_the_run():
     with pytest.raises(InvalidInput) as e:
         Study.from_dict(
             {
-                "kind": "fe",
+                "model": "fe",
                 "base": small(),
                 "dispersed": DISPERSED,
                 "criteria": {"deployed_by": 11.0},
@@ -196,7 +196,7 @@ def test_fe_deadline_within_the_run():
     two = {**small(), "deployment": "two_step", "release_time": 2.0}
     st = Study.from_dict(
         {
-            "kind": "fe",
+            "model": "fe",
             "base": two,
             "dispersed": [
                 {"path": "release_time", "distribution": "uniform", "lower": 1.0, "upper": 3.0}
@@ -207,7 +207,7 @@ def test_fe_deadline_within_the_run():
     with pytest.raises(InvalidInput) as e:  # a release at or after t_end is refused
         Study.from_dict(
             {
-                "kind": "fe",
+                "model": "fe",
                 "base": two,
                 "dispersed": [
                     {"path": "release_time", "distribution": "uniform", "lower": 1.0, "upper": 10.0}

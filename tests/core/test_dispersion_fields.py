@@ -1,10 +1,11 @@
 """The dispersible fields of an analytical request and their limits, against the REST models.
 
-The core cannot import pydantic, so it keeps its own table of the analytical request's real
-fields and their limits. This test derives the same table from the pydantic models (the
-way the service layer passes the models' limits to a study) and checks that both list the
-same fields and that the core's limits are those of the models, or tighter where the core
-has a rule the models do not state (the 1000 rad/s rate cap of the analytical run)."""
+The core cannot import pydantic; the study's limits come from the core's one table of each
+input (``core.system.LIMITS``, ``core.control.LIMITS``, ``core.analytical.LIMITS``), which
+the request models read too. This test derives the limits from the pydantic models as
+pydantic sees them and checks that the study lists the same fields (but those that do not
+enter a judged member) with the same limits, or tighter where the core has a rule the
+models do not state (the 1000 rad/s rate cap of the analytical run's control law)."""
 
 from __future__ import annotations
 
@@ -58,6 +59,15 @@ def model_limits(model, prefix: str) -> dict[str, FieldLimits]:
     return out
 
 
+# the flywheel's allowable rate and power limit only raise warnings of a full run: a judged
+# member does not read them, so they are not dispersible
+NOT_DISPERSED = {
+    "flywheel.omega_allowable",
+    "flywheel.radius",
+    "flywheel.safety_factor",
+    "flywheel.power_limit",
+}
+
 LAWS = {"droop": DroopControl, "spin_up": SpinUpControl, "scheduled": ScheduledControl}
 
 
@@ -70,8 +80,10 @@ def test_core_table_matches_the_rest_models(law):
         **model_limits(SimulationFlywheel, "flywheel"),
     }
     core = catalogue("analytical", {"control": {"law": law}})
-    assert set(core) == set(models)
+    assert set(core) == set(models) - NOT_DISPERSED
     for path, lim in models.items():
+        if path in NOT_DISPERSED:
+            continue
         mine = core[path].limits
         assert mine.tighter(lim) == mine, (path, mine, lim)  # never looser than the model
         if (law, path) not in CORE_ONLY:

@@ -260,7 +260,8 @@ def item(**kw) -> list[dict]:
             "base.system.hub_mass",
             "greater than 0",
         ),
-        ({"kind": "cfd"}, "kind", "must be one of"),
+        ({"model": "cfd"}, "model", "must be one of"),
+        ({"kind": "analytical"}, "kind", "is now 'model'"),
     ],
 )
 def test_bad_definitions_name_the_field_and_the_rule(over, field, words):
@@ -294,7 +295,7 @@ def test_limits_given_as_data_tighten_the_cores():
 
 def test_defaults_are_filled_in_and_reported():
     st = Study.from_dict({"base": BASE, "dispersed": TOLERANCES})
-    assert (st.kind, st.members, st.seed, st.sampling, st.confidence) == (
+    assert (st.model, st.members, st.seed, st.sampling, st.confidence) == (
         "analytical",
         1000,
         0,
@@ -335,14 +336,14 @@ def test_chunks_in_any_order_through_json_give_the_same_aggregate(reference):
         records += json.loads(json.dumps([m.to_dict() for m in done]))
     random.Random(2).shuffle(records)
     fan_out = aggregate(Study.from_dict(definition()), records)
-    assert fan_out.to_dict() == ref.to_dict()
+    assert fan_out.to_dict(members=True) == ref.to_dict(members=True)
     assert fan_out.to_csv() == ref.to_csv()
 
 
 def test_threads_and_a_second_run_give_the_same_result(reference):
     st, ref = reference
     again = run_study(Study.from_dict(definition()), workers=2, chunk=3)
-    assert again.to_dict() == ref.to_dict()
+    assert again.to_dict(members=True) == ref.to_dict(members=True)
     one = evaluate_member(st, 17)
     assert one.to_dict() == ref.members[17].to_dict()
 
@@ -379,15 +380,18 @@ def test_result_content(reference):
     assert r.sensitivity["most_influential"]["success"] == "control.torque_max"
     assert r.sensitivity["sobol"] is None and "saltelli" in r.sensitivity["sobol_note"]
     assert "clopper-pearson" in r.methods["interval"]
-    d = r.to_dict()
+    d = r.to_dict(members=True)
     assert json.loads(json.dumps(d)) == d
-    assert len(d["members"]) == 64 and "members" not in r.to_dict(members=False)
-    # CSV: a header and one row per member, the drawn inputs and figures as written
+    assert len(d["members"]) == 64 and "members" not in r.to_dict()
+    assert r.to_dict() == json.loads(json.dumps(r.to_data()))  # the JSON of a job's result
+    assert d["workers"] == {"this process": 64} and d["members_run"] == 64
+    # CSV: a header with units and one row per member, the drawn inputs and figures as written
     rows = list(csv.DictReader(io.StringIO(r.to_csv())))
     assert len(rows) == 64
-    assert float(rows[9]["control.torque_max"]) == r.members[9].inputs["control.torque_max"]
-    assert rows[9]["success"] == ("true" if r.members[9].success else "false")
-    assert (rows[9]["t_deployed"] == "") == (r.members[9].figures["t_deployed"] is None)
+    assert list(rows[0])[:3] == ["member", "system.hub_mass [kg]", "control.torque_max [N m]"]
+    assert float(rows[9]["control.torque_max [N m]"]) == r.members[9].inputs["control.torque_max"]
+    assert rows[9]["success"] == str(r.members[9].success)
+    assert (rows[9]["t_deployed [s]"] == "") == (r.members[9].figures["t_deployed"] is None)
 
 
 def test_each_criterion_fails_the_members_it_should():
@@ -491,8 +495,17 @@ def test_progress_and_cancel():
         calls.append(1)
         return len(calls) > 5
 
-    with pytest.raises(InterruptedError):
-        run_study(st, workers=2, chunk=4, cancel=cancel)
+    r = run_study(st, workers=2, chunk=4, cancel=cancel)
+    assert r.status == "cancelled" and not r.success and r.failure is None
+    assert 0 < len(r.members) < 30 and r.probability["members"] == len(r.members)
+    assert r.message.startswith(f"Cancelled after {len(r.members)} of 30 members")
+    assert [m.index for m in r.members] == sorted({m.index for m in r.members})
+    full = run_study(st)  # the members that ran are the full study's, exactly
+    for m in r.members:
+        assert m.to_dict() == full.members[m.index].to_dict()
+    none = run_study(st, cancel=lambda: True)
+    assert none.status == "cancelled" and none.members == []
+    assert none.probability["estimate"] is None
 
 
 def test_coil_back_after_deployment():

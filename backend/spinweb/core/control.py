@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidInput, finite, positive
+from .errors import InvalidInput, finite
+from .limits import Limit
 
 LAWS = ("none", "droop", "spin_up", "scheduled", "table")
 TABLE_VARIABLES = ("time", "arm_length")
@@ -53,6 +54,15 @@ C_TABLE_VARIABLE = 7  # table law: TABLE_TIME or TABLE_ARM_LENGTH
 C_TABLE_COUNT = 8  # table law: number of knots K
 C_SIZE = 9  # the header; a table law's 2 K values follow it (C_TABLE)
 C_TABLE = C_SIZE  # C[C_TABLE : C_TABLE + K] the knots, C[C_TABLE + K : C_TABLE + 2 K] the torques
+
+LIMITS: dict[str, dict[str, Limit]] = {
+    "none": {},
+    "droop": {"torque_max": Limit(ge=0.0), "omega_max": Limit(gt=0.0), "off_time": Limit(ge=0.0)},
+    "spin_up": {"omega_max": Limit(ge=0.0), "ramp_time": Limit(gt=0.0)},
+    "scheduled": {"torque": Limit(), "until_fraction": Limit(gt=0.0, le=1.0)},
+}
+"""The range of each number of a law, by law (the request models of ``spinweb.schemas.control``
+read it too; the table law's lists are checked in :meth:`Control._check_table`)."""
 
 
 @dataclass(frozen=True)
@@ -110,30 +120,14 @@ class Control:
                 raise InvalidInput(name, f"is required for the {self.law!r} law")
             return finite(name, value)
 
-        if self.law == "droop":
-            tm = need("torque_max")
-            if tm < 0.0:
-                raise InvalidInput("torque_max", "must be 0 or greater")
-            set_(self, "torque_max", tm)
-            set_(self, "omega_max", positive("omega_max", need("omega_max")))
-            if self.off_time is not None:
-                off = finite("off_time", self.off_time)
-                if off < 0.0:
-                    raise InvalidInput("off_time", "must be 0 or greater")
-                set_(self, "off_time", off)
-        elif self.law == "spin_up":
-            om = need("omega_max")
-            if om < 0.0:
-                raise InvalidInput("omega_max", "must be 0 or greater")
-            set_(self, "omega_max", om)
-            set_(self, "ramp_time", positive("ramp_time", need("ramp_time")))
-        elif self.law == "scheduled":
-            set_(self, "torque", need("torque"))
-            frac = need("until_fraction")
-            if not 0.0 < frac <= 1.0:
-                raise InvalidInput("until_fraction", "must be in (0, 1]")
-            set_(self, "until_fraction", frac)
-        elif self.law == "table":
+        for name, limit in LIMITS.get(self.law, {}).items():
+            if name == "off_time" and self.off_time is None:
+                continue  # optional: never off
+            value = need(name)
+            if name == "until_fraction" and not limit.admits(value):
+                raise InvalidInput(name, "must be in (0, 1]")
+            set_(self, name, limit.check(name, value))
+        if self.law == "table":
             self._check_table()
 
     def _check_table(self) -> None:

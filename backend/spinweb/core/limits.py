@@ -35,6 +35,15 @@ class Limit:
             if v is not None
         }
 
+    def admits(self, value: float) -> bool:
+        """True when the number ``value`` lies within the bounds."""
+        return not (
+            (self.gt is not None and not value > self.gt)
+            or (self.ge is not None and not value >= self.ge)
+            or (self.lt is not None and not value < self.lt)
+            or (self.le is not None and not value <= self.le)
+        )
+
     def check(self, name: str, value: object) -> float:
         """``value`` as a float inside the bounds, or :class:`InvalidInput` naming ``name``
         with the rule (e.g. "must be greater than 0")."""

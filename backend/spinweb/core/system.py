@@ -18,13 +18,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .errors import InvalidInput, non_negative, positive
+from .errors import InvalidInput
+from .limits import Limit
 
 ARM_MODELS = ("paper", "lagrange")
 DEFAULT_ARM_MODEL = "lagrange"
 """The arm model of a system that names none: the momentum-conserving one that the FE model
 follows (docs/analytical.md, "The two arm models"; docs/fe.md). ``"paper"`` is the paper's
 printed Eqs. 18-28, which reproduce its figures but lose angular momentum with web mass."""
+
+LIMITS: dict[str, Limit] = {
+    "hub_mass": Limit(gt=0.0),
+    "hub_radius": Limit(gt=0.0),
+    "hub_inertia": Limit(gt=0.0),
+    "web_side": Limit(gt=0.0),
+    "web_mass": Limit(ge=0.0),
+    "corner_mass": Limit(gt=0.0),
+    "arms": Limit(ge=2, integer=True),
+    "arm_length": Limit(gt=0.0),
+}
+"""The range of each number of the system (the request model ``SystemSpec`` reads it too)."""
 
 
 @dataclass(frozen=True)
@@ -76,22 +89,19 @@ class System:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "hub_mass", positive("hub_mass", self.hub_mass))
-        set_(self, "hub_radius", positive("hub_radius", self.hub_radius))
-        set_(self, "web_side", positive("web_side", self.web_side))
-        set_(self, "web_mass", non_negative("web_mass", self.web_mass))
-        set_(self, "corner_mass", positive("corner_mass", self.corner_mass))
+        for name in ("hub_mass", "hub_radius", "web_side", "web_mass", "corner_mass"):
+            set_(self, name, LIMITS[name].check(name, getattr(self, name)))
         if isinstance(self.arms, bool) or not isinstance(self.arms, int | float):
             raise InvalidInput("arms", "must be an integer")
         if float(self.arms) != int(self.arms):
             raise InvalidInput("arms", "must be an integer")
-        if int(self.arms) < 2:
+        if not LIMITS["arms"].admits(int(self.arms)):
             raise InvalidInput("arms", "must be at least 2")
         set_(self, "arms", int(self.arms))
         if self.hub_inertia is not None:
-            set_(self, "hub_inertia", positive("hub_inertia", self.hub_inertia))
+            set_(self, "hub_inertia", LIMITS["hub_inertia"].check("hub_inertia", self.hub_inertia))
         if self.arm_length is not None:
-            set_(self, "arm_length", positive("arm_length", self.arm_length))
+            set_(self, "arm_length", LIMITS["arm_length"].check("arm_length", self.arm_length))
         if self.arm_model not in ARM_MODELS:
             raise InvalidInput("arm_model", f"must be one of {', '.join(ARM_MODELS)}")
         set_(self, "coiled_mass_on_hub", bool(self.coiled_mass_on_hub))

@@ -1,8 +1,9 @@
 """The composition root of the job queue: the one place that builds the job store and the
-queue from the settings, registers the task on the queue, and holds this process's runner.
+queue from the settings, registers the tasks on the queue, and holds this process's runner.
 
-The queue carries one task, ``spinweb.run_job(job_id)`` (:func:`run_job`): the API enqueues
-it (:mod:`.submit`), a worker executes it with this process's :class:`~.runner.Runner`.
+The queue carries two tasks: ``spinweb.run_job(job_id)`` (:func:`run_job`), which the API
+enqueues (:mod:`.submit`), and ``spinweb.run_task(task_id)`` (:func:`run_task`), a chunk of a
+job that fans out; a worker executes both with this process's :class:`~.runner.Runner`.
 """
 
 from __future__ import annotations
@@ -37,15 +38,20 @@ def run_job(job_id: str) -> None:
     get_runner().run(job_id)
 
 
+def run_task(task_id: str) -> None:
+    """The task: run the chunk ``task_id`` of a fanned-out job in this worker process."""
+    get_runner().run_task(task_id)
+
+
 def make_queue(url: str) -> Huey:
-    """A new queue for ``url`` with the task registered."""
+    """A new queue for ``url`` with the tasks registered."""
     huey = make_huey(url)
-    register(huey, run_job)
+    register(huey, run_job, run_task)
     return huey
 
 
 def queue_for(url: str) -> Huey:
-    """The process-wide queue of ``url`` (one per URL), the task registered."""
+    """The process-wide queue of ``url`` (one per URL), the tasks registered."""
     with _lock:
         huey = _queues.get(url)
         if huey is None:

@@ -1,7 +1,7 @@
-"""One attempt of a job in this process, and its heartbeat: a thread that writes progress
-and the heartbeat every ``SPINWEB_HEARTBEAT_INTERVAL`` s and raises the attempt's stop flag
-on a cancel request, or when the job is no longer its own (the reaper gave it to another
-worker)."""
+"""One attempt of a job (or of a child task of a fanned-out job) in this process, and its
+heartbeat: a thread that writes progress and the heartbeat every
+``SPINWEB_HEARTBEAT_INTERVAL`` s and raises the attempt's stop flag on a cancel request, or
+when the job (task) is no longer its own (the reaper gave it to another worker)."""
 
 from __future__ import annotations
 
@@ -11,17 +11,19 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .db import JobStore, JobView, SQLAlchemyError
+from .db import JobStore, JobView, SQLAlchemyError, TaskView
 
 log = logging.getLogger("spinweb.jobs")
 
 
 @dataclass
 class Attempt:
-    """One attempt of a job in this process."""
+    """One attempt of a job in this process; of its child ``task`` when one is given (the
+    token is then the task's)."""
 
     job: JobView
     token: str
+    task: TaskView | None = None
     t0: float = field(default_factory=time.monotonic)
     progress: float = 0.0
     message: str = "started"
@@ -52,11 +54,15 @@ def heartbeat(
             continue
         last = time.monotonic()
         try:
-            owned, cancel = store.heartbeat(
-                run.job.id, run.token, min(max(run.progress, 0.0), 1.0), run.message
-            )
+            if run.task is not None:
+                owned, cancel = store.heartbeat_task(run.task.id, run.token)
+            else:
+                owned, cancel = store.heartbeat(
+                    run.job.id, run.token, min(max(run.progress, 0.0), 1.0), run.message
+                )
         except SQLAlchemyError as exc:
-            log.warning("heartbeat of job %s failed: %s", run.job.id, exc)
+            what = run.task.id if run.task is not None else run.job.id
+            log.warning("heartbeat of %s failed: %s", what, exc)
             continue
         if not owned:
             run.stop("lost")

@@ -8,9 +8,10 @@
 
 Huey delivers a message at most once and keeps no result here (``results=False``): the job
 record in the database is the truth (:mod:`spinweb.jobs.db`), the message only says "run job
-<id>". What makes the queue lose nothing is on top: the claim, the heartbeats, the reaper and
-the sweep that enqueues again a queued job whose message is gone (:mod:`spinweb.jobs.submit`,
-:mod:`spinweb.jobs.maintenance`). The one task is registered by the composition root,
+<id>" (or, for a chunk of a job that fans out, "run task <id>"). What makes the queue lose
+nothing is on top: the claim, the heartbeats, the reaper and the sweep that enqueues again a
+queued job or task whose message is gone (:mod:`spinweb.jobs.submit`,
+:mod:`spinweb.jobs.maintenance`). The two tasks are registered by the composition root,
 :mod:`spinweb.jobs.backend`.
 """
 
@@ -23,7 +24,9 @@ from huey import Huey, RedisHuey, SqliteHuey
 
 QUEUE_NAME = "spinweb"
 TASK_NAME = "spinweb.run_job"
+CHUNK_TASK_NAME = "spinweb.run_task"
 _WRAPPER_ATTR = "_spinweb_run_job"
+_CHUNK_WRAPPER_ATTR = "_spinweb_run_task"
 
 
 class QueueURLError(ValueError):
@@ -47,11 +50,12 @@ def make_huey(url: str) -> Huey:
     return huey
 
 
-def register(huey: Huey, run_job: Callable[[str], None]) -> None:
-    """Register the one task, ``run_job(job_id)``, on ``huey`` (the API enqueues it, the
-    workers execute it)."""
-    wrapper = huey.task(name=TASK_NAME)(run_job)
-    setattr(huey, _WRAPPER_ATTR, wrapper)
+def register(huey: Huey, run_job: Callable[[str], None], run_task: Callable[[str], None]) -> None:
+    """Register the two tasks on ``huey``: ``run_job(job_id)`` (the API enqueues it) and
+    ``run_task(task_id)``, a chunk of a job that fans out (its job's first attempt enqueues
+    them); the workers execute both."""
+    setattr(huey, _WRAPPER_ATTR, huey.task(name=TASK_NAME)(run_job))
+    setattr(huey, _CHUNK_WRAPPER_ATTR, huey.task(name=CHUNK_TASK_NAME)(run_task))
 
 
 def enqueue(huey: Huey, job_id: str) -> None:
@@ -60,6 +64,13 @@ def enqueue(huey: Huey, job_id: str) -> None:
     huey.enqueue(wrapper.s(job_id, id=job_id))
 
 
+def enqueue_task(huey: Huey, task_id: str) -> None:
+    """Put "run task ``task_id``" on the queue (the message's id is the task's)."""
+    wrapper = getattr(huey, _CHUNK_WRAPPER_ATTR)
+    huey.enqueue(wrapper.s(task_id, id=task_id))
+
+
 def pending_ids(huey: Huey) -> set[str]:
-    """Ids of the messages waiting in the queue (job ids: a message's id is its job's)."""
+    """Ids of the messages waiting in the queue (job and task ids: a message's id is its
+    job's or task's)."""
     return {str(t.id) for t in huey.pending()}

@@ -15,7 +15,15 @@ A worker that receives "run job <id>":
    that reason). The job's status follows the result's ``status``, and the reason of a
    failure its ``failure`` (data, not words of the message).
 
-A worker shutting down (SIGINT, SIGTERM) gives its running jobs back to the queue.
+A job of a kind that fans out (``dispersion``) runs as tasks instead: its first attempt
+splits it into chunks and hands it over to one queued task per chunk (``run task <id>``), and
+the worker is free at once; each task is claimed, heartbeats and ends like a job
+(:meth:`Runner.run_task`), and the task end that completes the set queues the job again, so
+that its next attempt makes the aggregate from every chunk's stored members
+(:mod:`spinweb.jobs.db.tasks`). No attempt waits on a worker for other tasks, so one worker
+runs a study as well as a hundred.
+
+A worker shutting down (SIGINT, SIGTERM) gives its running jobs and tasks back to the queue.
 """
 
 from __future__ import annotations
@@ -30,19 +38,29 @@ from huey import Huey
 
 from spinweb.core.result import Result, Status
 from spinweb.service import JobRun, dumps_str, run_job
+from spinweb.service.jobs import aggregate_job, fan_out_plan, fans_out, run_task
 from spinweb.settings import Settings
 
-from .db import CANCELLED, FAILED, SUCCEEDED, JobStore
+from .db import (
+    AGGREGATE,
+    CANCELLED,
+    FAILED,
+    FANNED_OUT,
+    SUCCEEDED,
+    JobStore,
+    SQLAlchemyError,
+    task_id,
+)
 from .heartbeat import Attempt, heartbeat
-from .queue import enqueue
-from .retries import Outcome, join, store_outcome
+from .queue import enqueue, enqueue_task
+from .retries import Outcome, join, store_outcome, transient
 
 log = logging.getLogger("spinweb.jobs")
 
 #: The job message of a failed run, by the result's ``failure``.
 FAILURE_MESSAGES = {
     "instability": "failed: numerical instability",
-    "member_failed": "failed: an ensemble member failed",
+    "member_failed": "failed: a member failed",
 }
 
 
@@ -108,6 +126,7 @@ class Runner:
         )
         beat.start()
         try:
+            outcome: Outcome | None
             try:
                 outcome = self._execute(run)
             except Exception as exc:  # a bug or an unexpected input: fail, with the reason
@@ -116,10 +135,59 @@ class Runner:
             finally:
                 run.done.set()
                 beat.join()
+            if outcome is None:  # handed over to its tasks (or ended by a cancel meanwhile)
+                return None
             return self._conclude(run, outcome)
         finally:
             with self._lock:
                 self._active.pop(job_id, None)
+
+    def run_task(self, tid: str) -> str | None:
+        """Run the child task ``tid`` (a chunk of a fanned-out job) if it is queued; its
+        final status (None: not run, not ours any more, or given back to the queue)."""
+        if self.stopping.is_set():
+            enqueue_task(self.huey, tid)
+            return None
+        claimed = self.store.claim_task(tid, self.name)
+        if claimed is None:
+            log.info("task %s is not queued (cancelled, finished or taken): dropped", tid)
+            return None
+        token, task, job = claimed
+        run = Attempt(job, token, task=task)
+        with self._lock:
+            self._active[tid] = run
+        log.info(
+            "task %s (%d members) attempt %d on %s", tid, task.members, task.attempts, self.name
+        )
+        beat = threading.Thread(
+            target=heartbeat,
+            args=(self.store, run, self.settings.heartbeat_interval, self._should_stop),
+            name=f"heartbeat-{tid[:8]}-{task.chunk}",
+            daemon=True,
+        )
+        beat.start()
+        records: list[object] | None = None
+        error: str | None = None
+        try:
+            try:
+                records = run_task(
+                    job.kind,
+                    job.params,
+                    task.start,
+                    task.stop,
+                    self.name,
+                    lambda: self._should_stop(run),
+                )
+            except Exception as exc:  # a bug: the task fails, and with it the job
+                log.exception("task %s raised", tid)
+                error = f"unexpected {type(exc).__name__}: {exc}"
+            finally:
+                run.done.set()
+                beat.join()
+            return self._conclude_task(run, records, error)
+        finally:
+            with self._lock:
+                self._active.pop(tid, None)
 
     def shutdown(self, wait: float = 10.0) -> None:
         """Stop the running jobs and give them back to the queue (within ``wait`` s)."""
@@ -145,13 +213,86 @@ class Runner:
             run.stop("time_limit")
         return run.reason is not None
 
-    def _execute(self, run: Attempt) -> Outcome:
+    def _execute(self, run: Attempt) -> Outcome | None:
+        if fans_out(run.job.kind):
+            return self._fan_out_or_aggregate(run)
         job = JobRun(
             progress=run.report,
             cancel=lambda: self._should_stop(run),
             workers=job_threads(self.settings),
         )
         return outcome_of(run_job(run.job.kind, run.job.params, job))
+
+    def _fan_out_or_aggregate(self, run: Attempt) -> Outcome | None:
+        """A fan-out kind's attempt: hand the job over to its tasks (None), or, once every
+        task has stored its members, make the aggregate (the job's outcome)."""
+        job = run.job
+        tasks = self.store.tasks(job.id)
+        if not tasks:
+            chunks = fan_out_plan(job.kind, job.params, self.settings.dispersion_chunk)
+            done = self.store.fan_out(
+                job.id, run.token, chunks, max_attempts=self.settings.job_max_attempts
+            )
+            if done == FANNED_OUT:
+                log.info("job %s fanned out: %d tasks", job.id, len(chunks))
+                for i in range(len(chunks)):
+                    try:
+                        enqueue_task(self.huey, task_id(job.id, i))
+                    except Exception:  # the sweep enqueues the rest
+                        log.exception("enqueueing the tasks of job %s failed", job.id)
+                        break
+            return None
+        unfinished = [t.id for t in tasks if t.status != SUCCEEDED]
+        if unfinished:  # never queued so; a record changed by hand
+            return Outcome(FAILED, "failed", f"tasks not done at the aggregate: {unfinished[:5]}")
+        run.report(1.0, f"aggregating {sum(t.members for t in tasks)} members")
+        return outcome_of(aggregate_job(job.kind, job.params, self.store.task_results(job.id)))
+
+    def _conclude_task(
+        self, run: Attempt, records: list[object] | None, error: str | None
+    ) -> str | None:
+        assert run.task is not None
+        tid, token = run.task.id, run.token
+        if run.reason == "lost":
+            log.warning("task %s was given to another worker; this attempt is dropped", tid)
+            return None
+        result = None
+        if error is not None:
+            status = FAILED
+        elif records is not None:
+            status, result = SUCCEEDED, dumps_str(records)
+        elif run.reason == "shutdown":
+            if self.store.release_task(tid, token):
+                enqueue_task(self.huey, tid)
+                log.info("task %s given back to the queue (shutdown)", tid)
+            return None
+        elif run.reason == "time_limit":
+            status = FAILED
+            error = (
+                f"the task ran longer than the wall-time limit of "
+                f"{self.settings.job_time_limit:g} s per attempt (SPINWEB_JOB_TIME_LIMIT)"
+            )
+        else:
+            status = CANCELLED
+        wait_until = time.monotonic() + max(10.0, 2.0 * self.settings.heartbeat_timeout)
+        delay = 0.5
+        while True:
+            try:
+                ours, then = self.store.finish_task(tid, token, status, result=result, error=error)
+                break
+            except SQLAlchemyError as exc:  # a database away for a while: wait for it
+                if not transient(exc) or time.monotonic() + delay > wait_until:
+                    log.exception("task %s: its end could not be stored", tid)
+                    return None  # the reaper retries it
+                time.sleep(delay)
+                delay = min(2.0 * delay, 5.0)
+        if not ours:
+            log.warning("task %s: this attempt no longer owns it; its end is dropped", tid)
+            return None
+        if then == AGGREGATE:
+            log.info("job %s: every member is stored; queued for its aggregate", run.job.id)
+            enqueue(self.huey, run.job.id)
+        return status
 
     def _conclude(self, run: Attempt, out: Outcome) -> str | None:
         job_id, token, s = run.job.id, run.token, self.settings

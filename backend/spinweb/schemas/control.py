@@ -10,6 +10,8 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.control import LIMITS
+
 from .common import PI_10, Number, RequestModel
 
 LAWS = ("none", "droop", "spin_up", "scheduled")
@@ -36,13 +38,19 @@ class DroopControl(_ControlBase):
 
     law: Literal["droop"] = Field(description="Control law [-]: 'droop'.")
     torque_max: Number = Field(
-        ge=0, description="Stall torque M_max [N m], >= 0.", examples=[126.0]
+        **LIMITS["droop"]["torque_max"].bounds(),
+        description="Stall torque M_max [N m], >= 0.",
+        examples=[126.0],
     )
     omega_max: Number = Field(
-        gt=0, description="No-load hub rate omega_max [rad/s], > 0.", examples=[PI_10]
+        **LIMITS["droop"]["omega_max"].bounds(),
+        description="No-load hub rate omega_max [rad/s], > 0.",
+        examples=[PI_10],
     )
     off_time: Number | None = Field(
-        None, ge=0, description="Time after which the torque is 0 [s], >= 0; null: never."
+        None,
+        **LIMITS["droop"]["off_time"].bounds(),
+        description="Time after which the torque is 0 [s], >= 0; null: never.",
     )
 
     model_config = ConfigDict(
@@ -55,10 +63,14 @@ class SpinUpControl(_ControlBase):
 
     law: Literal["spin_up"] = Field(description="Control law [-]: 'spin_up'.")
     omega_max: Number = Field(
-        ge=0, description="Final hub rate omega_max [rad/s], >= 0.", examples=[PI_10]
+        **LIMITS["spin_up"]["omega_max"].bounds(),
+        description="Final hub rate omega_max [rad/s], >= 0.",
+        examples=[PI_10],
     )
     ramp_time: Number = Field(
-        gt=0, description="Duration of the linear ramp [s], > 0.", examples=[75.0]
+        **LIMITS["spin_up"]["ramp_time"].bounds(),
+        description="Duration of the linear ramp [s], > 0.",
+        examples=[75.0],
     )
 
     model_config = ConfigDict(
@@ -72,8 +84,7 @@ class ScheduledControl(_ControlBase):
     law: Literal["scheduled"] = Field(description="Control law [-]: 'scheduled'.")
     torque: Number = Field(description="Constant hub torque [N m].", examples=[50.0])
     until_fraction: Number = Field(
-        gt=0,
-        le=1,
+        **LIMITS["scheduled"]["until_fraction"].bounds(),
         description="Fraction of H at which the torque stops [-], in (0, 1].",
         examples=[0.5],
     )

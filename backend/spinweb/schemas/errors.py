@@ -27,8 +27,9 @@ _UNION_TAGS: dict[str, tuple[str, ...]] = {
 
 def union_tags(parent: str, tags: tuple[str, ...]) -> None:
     """Declare the tags of a discriminated union held by the field ``parent`` ("": the body
-    itself), so that :func:`normalize` takes them out of the error paths."""
-    _UNION_TAGS[parent] = tags
+    itself; a list's items: the list's field), so that :func:`normalize` takes them out of
+    the error paths. Tags declared for the same parent add up."""
+    _UNION_TAGS[parent] = tuple(dict.fromkeys((*_UNION_TAGS.get(parent, ()), *tags)))
 
 
 Loc = tuple[str | int, ...]
@@ -80,8 +81,11 @@ def _is_tag(loc: list[Any], i: int) -> bool:
     """``loc[i]`` is the tag pydantic puts in the path of a discriminated union."""
     if i == len(loc) - 1 or not isinstance(loc[i], str):
         return False
-    parent = loc[i - 1] if i > 0 else ""
-    if parent == "body" and i == 1:  # FastAPI's prefix: the body itself holds the union
+    j = i - 1
+    while j >= 0 and isinstance(loc[j], int):  # an item of a list: the list's field holds it
+        j -= 1
+    parent = loc[j] if j >= 0 else ""
+    if parent == "body" and j == 0:  # FastAPI's prefix: the body itself holds the union
         parent = ""
     return loc[i] in _UNION_TAGS.get(str(parent), ())
 
@@ -104,7 +108,7 @@ def normalize(errors: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         for i, part in enumerate(loc):
             if not _is_tag(loc, i):
                 clean.append(part)
-        if typ in ("union_tag_invalid", "union_tag_not_found"):
+        if typ in ("union_tag_invalid", "union_tag_not_found") or typ.endswith("_tag_invalid"):
             discriminator = (e.get("ctx") or {}).get("discriminator", "'law'")
             clean.append(str(discriminator).strip("'\""))
         item: dict[str, Any] = {"loc": clean, "msg": str(e.get("msg", "")), "type": typ}

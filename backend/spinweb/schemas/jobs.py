@@ -4,7 +4,8 @@ shows it.
 ``POST /api/v1/jobs`` takes :data:`JobCreate`, a union discriminated by ``kind``: an ``fe``
 job's ``params`` are an :class:`~spinweb.schemas.fe.FERequest`, an ``fe_ensemble`` job's an
 :class:`~spinweb.schemas.fe.FEEnsembleRequest`, a ``sizing`` job's a
-:class:`~spinweb.schemas.sizing.SizingRequest`; OpenAPI shows every field of each, and the
+:class:`~spinweb.schemas.sizing.SizingRequest`, a ``dispersion`` job's a
+:data:`~spinweb.schemas.dispersion.DispersionRequest`; OpenAPI shows every field of each, and the
 worker validates the stored params again with the same model (:func:`parse_job`). A kind
 is one model here, one service function and one entry of ``spinweb.service.jobs.KINDS``.
 """
@@ -17,6 +18,7 @@ from typing import Annotated, Any, Literal, get_args
 from pydantic import ConfigDict, Field, PlainSerializer, TypeAdapter, WithJsonSchema
 
 from .common import RequestModel, ResultModel
+from .dispersion import DISPERSION_JOB_EXAMPLE, DispersionRequest
 from .errors import parse, union_tags
 from .fe import FEEnsembleRequest, FERequest
 from .sizing import SIZING_EXAMPLE, SizingRequest
@@ -75,7 +77,20 @@ class SizingJob(RequestModel):
     model_config = ConfigDict(json_schema_extra={"examples": [SIZING_JOB_EXAMPLE]})
 
 
-JOB_MODELS = (FEJob, FEEnsembleJob, SizingJob)
+class DispersionJob(RequestModel):
+    """A dispersion study: the probability that a deployment succeeds under tolerances, its
+    members fanned out over the workers (docs/dispersion.md)."""
+
+    kind: Literal["dispersion"] = Field(description="'dispersion' [-].")
+    params: DispersionRequest = Field(
+        description="The study: model, base, dispersed inputs, members, seed, sampling, "
+        "criteria, confidence (SI units)."
+    )
+
+    model_config = ConfigDict(json_schema_extra={"examples": [DISPERSION_JOB_EXAMPLE]})
+
+
+JOB_MODELS = (FEJob, FEEnsembleJob, SizingJob, DispersionJob)
 """One model per job kind; a new kind is a new model here."""
 
 JOB_KINDS: tuple[str, ...] = tuple(
@@ -86,7 +101,7 @@ JobKind = Literal[JOB_KINDS]  # type: ignore[valid-type]
 union_tags("", JOB_KINDS)
 
 JobCreate = Annotated[
-    FEJob | FEEnsembleJob | SizingJob,
+    FEJob | FEEnsembleJob | SizingJob | DispersionJob,
     Field(discriminator="kind", description="What to run: 'kind' and its 'params'."),
 ]
 """``POST /api/v1/jobs``: what to run."""
@@ -94,7 +109,7 @@ JobCreate = Annotated[
 _JOB_ADAPTER: TypeAdapter[Any] = TypeAdapter(JobCreate)
 
 
-def parse_job(data: Any) -> FEJob | FEEnsembleJob | SizingJob:
+def parse_job(data: Any) -> FEJob | FEEnsembleJob | SizingJob | DispersionJob:
     """A job body validated (errors as :class:`~spinweb.schemas.errors.RequestInvalid`)."""
     return parse(_JOB_ADAPTER, data)
 
@@ -122,11 +137,12 @@ class JobCreated(ResultModel):
 class JobEstimate(ResultModel):
     """Answer of ``POST /api/v1/jobs/estimate``: the cost of a job that was not queued."""
 
-    kind: JobKind = Field(description="fe, fe_ensemble or sizing [-].")
+    kind: JobKind = Field(description="fe, fe_ensemble, sizing or dispersion [-].")
     estimate: dict[str, Any] = Field(
         description="fe: nodes, elements, time_step [s], stable_time_step [s], steps, "
         "node_steps, element_steps, memory_bytes, wall_time_estimate [s]; fe_ensemble: the "
-        "same for all members together, and members; sizing: cells [-]."
+        "same for all members together, and members; sizing: cells [-]; dispersion: "
+        "members, model, and for FE the fe figures of all members together."
     )
     max_fe_node_steps: float | None = Field(
         description="The server's limit SPINWEB_MAX_FE_NODE_STEPS on nodes x steps [-]."
@@ -138,7 +154,7 @@ class JobInfo(ResultModel):
     job store's record with ``JobInfo.model_validate(view)``."""
 
     id: str = Field(description="Job id [-].")
-    kind: JobKind = Field(description="fe, fe_ensemble or sizing [-].")
+    kind: JobKind = Field(description="fe, fe_ensemble, sizing or dispersion [-].")
     status: JobStatus = Field(description="queued, running, succeeded, failed or cancelled [-].")
     progress: float = Field(description="Fraction done, 0 to 1 [-].")
     message: str = Field(description="What the job is doing or how it ended [-].")
@@ -153,7 +169,8 @@ class JobInfo(ResultModel):
     worker: str | None = Field(description="host:pid of the worker of the latest attempt [-].")
     estimate: dict[str, Any] | None = Field(
         description="fe: nodes, elements, steps, node_steps, wall_time_estimate [s]; "
-        "fe_ensemble: the same for all members together, and members; sizing: cells [-]."
+        "fe_ensemble: the same for all members together, and members; sizing: cells; "
+        "dispersion: members, model (FE: the fe figures of all members) [-]."
     )
     result_available: bool = Field(description="GET .../result answers 200 [-].")
     result_bytes: int | None = Field(description="Size of the stored result [bytes].")

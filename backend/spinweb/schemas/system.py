@@ -6,7 +6,14 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field
 
+from spinweb.core.system import LIMITS
+
 from .common import Integer, Number, RequestModel
+
+
+def _range(name: str) -> dict[str, float]:
+    return LIMITS[name].bounds()
+
 
 PAPER_SYSTEM = {
     "hub_mass": 100.0,
@@ -35,33 +42,39 @@ budgets and the flywheel do not depend on the arm model)."""
 class SystemSpec(RequestModel):
     """Hub, folded web and corner masses (SI units). Rule across fields: r_h < H."""
 
-    hub_mass: Number = Field(gt=0, description="Hub mass m_h [kg], > 0.", examples=[100.0])
+    hub_mass: Number = Field(
+        **_range("hub_mass"), description="Hub mass m_h [kg], > 0.", examples=[100.0]
+    )
     hub_radius: Number = Field(
-        gt=0,
+        **_range("hub_radius"),
         description="Hub radius r_h [m], > 0 and smaller than the arm length H.",
         examples=[6.3],
     )
     hub_inertia: Number | None = Field(
         None,
-        gt=0,
+        **_range("hub_inertia"),
         description="Hub moment of inertia J_h [kg m^2], > 0; null: a uniform disc, m_h r_h^2 / 2.",
         examples=[None],
     )
     web_side: Number = Field(
-        gt=0, description="Side S of the square web [m], > 0.", examples=[100.0]
+        **_range("web_side"), description="Side S of the square web [m], > 0.", examples=[100.0]
     )
     web_mass: Number = Field(
-        ge=0,
+        **_range("web_mass"),
         description="Web mass m_w [kg], >= 0 (0 is the point-mass limit, the classic yo-yo).",
         examples=[122.0],
     )
     corner_mass: Number = Field(
-        gt=0, description="Mass m_c at each arm tip (web corner) [kg], > 0.", examples=[1.0]
+        **_range("corner_mass"),
+        description="Mass m_c at each arm tip (web corner) [kg], > 0.",
+        examples=[1.0],
     )
-    arms: Integer = Field(4, ge=2, description="Number of arms n [-], >= 2.", examples=[4])
+    arms: Integer = Field(
+        4, **_range("arms"), description="Number of arms n [-], >= 2.", examples=[4]
+    )
     arm_length: Number | None = Field(
         None,
-        gt=0,
+        **_range("arm_length"),
         description="Deployed arm length H [m], > r_h; null: S / 2.",
         examples=[None],
     )

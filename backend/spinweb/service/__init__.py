@@ -18,12 +18,14 @@ mission sizing    :func:`mission`                 POST /sizing/mission, ``spinwe
 FE run            :func:`fe`                      job ``fe``, ``spinweb fe``
 FE ensemble       :func:`fe_ensemble`             job ``fe_ensemble``, ``fe --ensemble``
 FE size           :func:`estimate_fe`             job submission, ``spinweb fe --estimate``
+dispersion study  :func:`dispersion`              job ``dispersion``, ``spinweb dispersion``
 a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 ================  ==============================  =========================================
 """
 
 from .analytical import simulate
 from .design import budgets, flywheel
+from .dispersion import dispersion
 from .encode import dumps, dumps_str
 from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble, fe_params
 from .jobs import JobRun, check_job, run_job
@@ -33,6 +35,7 @@ __all__ = [
     "JobRun",
     "budgets",
     "check_job",
+    "dispersion",
     "dumps",
     "dumps_str",
     "estimate_fe",

@@ -27,10 +27,12 @@ def estimate_fe(
     *,
     prefix: Loc = (),
     members: int = 1,
+    what: str | None = None,
 ) -> dict[str, Any]:
     """Nodes, elements, steps, node-steps and the wall-time estimate [s] of a run (of an
     ensemble of ``members`` runs: of all of them, and ``members``); 422 at ``prefix`` when
-    it is larger than ``max_node_steps`` (``SPINWEB_MAX_FE_NODE_STEPS``)."""
+    it is larger than ``max_node_steps`` (``SPINWEB_MAX_FE_NODE_STEPS``); ``what`` names the
+    problem in that message."""
     p = fe_params(req, prefix)
     try:
         est = core_fe.estimate(p)
@@ -39,19 +41,19 @@ def estimate_fe(
             [error(prefix, f"the FE problem cannot be built ({type(exc).__name__}: {exc})")]
         ) from None
     est = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in est.items()}
-    what = "the FE problem"
+    name = what or "the FE problem"
     if members > 1:
         est["members"] = members
         est["node_steps"] *= members
         est["element_steps"] *= members
         est["wall_time_estimate"] *= members
-        what = f"the FE ensemble ({members} members)"
+        name = what or f"the FE ensemble ({members} members)"
     if max_node_steps is not None and est["node_steps"] > max_node_steps:
         raise RequestInvalid(
             [
                 error(
                     prefix,
-                    f"{what} is too large: {est['nodes']} nodes x {est['steps']} time "
+                    f"{name} is too large: {est['nodes']} nodes x {est['steps']} time "
                     f"steps{f' x {members} members' if members > 1 else ''} = "
                     f"{est['node_steps']:.3g} node-steps (about "
                     f"{est['wall_time_estimate']:.3g} s), more than the limit "

@@ -1,21 +1,30 @@
 """The use case of each job kind, for the API (check and size a job before it is queued)
 and for the worker (run it): adding a kind is one request model in
-:mod:`spinweb.schemas.jobs`, one service function, and one :class:`JobKind` here."""
+:mod:`spinweb.schemas.jobs`, one service function, and one :class:`JobKind` here.
+
+A kind with a :class:`FanOut` (``dispersion``) is not run as one job: the worker that takes
+it splits it into chunks (:func:`fan_out_plan`), every chunk runs as a task of its own on any
+worker (:func:`run_task`), and the job's last attempt makes the result from every chunk's
+records (:func:`aggregate_job`); the job queue keeps the books (``spinweb.jobs``)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
 from pydantic import BaseModel
 
 from spinweb.core.result import Result
+from spinweb.schemas.dispersion import DispersionRequest
 from spinweb.schemas.errors import RequestInvalid
 from spinweb.schemas.fe import FEEnsembleRequest, FERequest
 from spinweb.schemas.jobs import JobCreate, parse_job
 from spinweb.schemas.sizing import SizingRequest
 
+from .dispersion import aggregate_members, plan, run_chunk
+from .dispersion import dispersion as run_dispersion
+from .dispersion import estimate as dispersion_estimate
 from .errors import under
 from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble
 from .sizing import cell_estimate, sizing, sizing_inputs
@@ -32,11 +41,33 @@ class JobRun:
 
 
 @dataclass(frozen=True)
-class JobKind:
-    """One kind of job: its size before it runs, and the run itself."""
+class JobLimits:
+    """The settings' limits a job is checked against before it is queued."""
 
-    estimate: Callable[[Any, float | None], dict[str, Any]]
+    max_fe_node_steps: float | None = None
+    max_dispersion_members: int | None = None
+    max_t_end: float | None = None
+    max_samples: int | None = None
+
+
+@dataclass(frozen=True)
+class FanOut:
+    """How a kind runs as tasks: its chunks ``(start, stop)`` (given the analytical chunk
+    size), one chunk's records (None: cancelled), the result from every chunk's records."""
+
+    plan: Callable[[Any, int], list[tuple[int, int]]]
+    run_chunk: Callable[[Any, int, int, str, Callable[[], bool]], list[Any] | None]
+    aggregate: Callable[[Any, Iterable[Any]], Result]
+
+
+@dataclass(frozen=True)
+class JobKind:
+    """One kind of job: its size before it runs, and the run itself (one process); a kind
+    with ``fanout`` runs as tasks on the queue instead."""
+
+    estimate: Callable[[Any, JobLimits], dict[str, Any]]
     run: Callable[[Any, JobRun], Result]
+    fanout: FanOut | None = None
 
 
 def _run_fe(req: FERequest, job: JobRun) -> Result:
@@ -54,26 +85,57 @@ def _run_sizing(req: SizingRequest, job: JobRun) -> Result:
     return sizing(req, workers=job.workers, progress=progress, cancel=job.cancel)
 
 
-def _sizing_estimate(req: SizingRequest, max_fe_node_steps: float | None) -> dict[str, Any]:
+def _sizing_estimate(req: SizingRequest, limits: JobLimits) -> dict[str, Any]:
     sizing_inputs(req)  # the core's checks of the grid, at their fields
     return cell_estimate(req)
 
 
+def _dispersion_estimate(req: DispersionRequest, limits: JobLimits) -> dict[str, Any]:
+    return dispersion_estimate(
+        req,
+        max_fe_node_steps=limits.max_fe_node_steps,
+        max_members=limits.max_dispersion_members,
+        max_t_end=limits.max_t_end,
+        max_samples=limits.max_samples,
+    )
+
+
+def _run_dispersion(req: DispersionRequest, job: JobRun) -> Result:
+    def progress(done: int, total: int) -> None:
+        job.progress(done / total if total else 1.0, f"{done} of {total} members")
+
+    return run_dispersion(req, workers=job.workers, progress=progress, cancel=job.cancel)
+
+
 KINDS: dict[str, JobKind] = {
-    "fe": JobKind(lambda req, limit: estimate_fe(req, limit), _run_fe),
-    "fe_ensemble": JobKind(estimate_fe_ensemble, _run_fe_ensemble),
+    "fe": JobKind(lambda req, limits: estimate_fe(req, limits.max_fe_node_steps), _run_fe),
+    "fe_ensemble": JobKind(
+        lambda req, limits: estimate_fe_ensemble(req, limits.max_fe_node_steps),
+        _run_fe_ensemble,
+    ),
     "sizing": JobKind(_sizing_estimate, _run_sizing),
+    "dispersion": JobKind(
+        _dispersion_estimate,
+        _run_dispersion,
+        FanOut(plan, run_chunk, aggregate_members),
+    ),
 }
 
 
 def check_job(
-    job: JobCreate, *, max_fe_node_steps: float | None = None
+    job: JobCreate,
+    *,
+    max_fe_node_steps: float | None = None,
+    max_dispersion_members: int | None = None,
+    max_t_end: float | None = None,
+    max_samples: int | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """A validated job body: (its params to store, normalised; its estimate), or
     :class:`RequestInvalid` with ``loc`` under ``params``."""
     params: BaseModel = job.params
+    limits = JobLimits(max_fe_node_steps, max_dispersion_members, max_t_end, max_samples)
     try:
-        estimate = KINDS[job.kind].estimate(params, max_fe_node_steps)
+        estimate = KINDS[job.kind].estimate(params, limits)
     except RequestInvalid as exc:
         raise under(("params",), exc) from None
     return params.model_dump(mode="json"), estimate
@@ -84,3 +146,41 @@ def run_job(kind: str, params: dict[str, Any], job: JobRun) -> Result:
     use case."""
     req = parse_job({"kind": kind, "params": params})
     return KINDS[req.kind].run(req.params, job)
+
+
+def fans_out(kind: str) -> bool:
+    """True for a kind that runs as tasks on the queue."""
+    entry = KINDS.get(kind)
+    return entry is not None and entry.fanout is not None
+
+
+def _fanout(kind: str, params: dict[str, Any]) -> tuple[FanOut, Any]:
+    req = parse_job({"kind": kind, "params": params})
+    fan = KINDS[req.kind].fanout
+    assert fan is not None, kind
+    return fan, req.params
+
+
+def fan_out_plan(kind: str, params: dict[str, Any], chunk: int) -> list[tuple[int, int]]:
+    """The chunks ``(start, stop)`` of a stored job of a fan-out kind."""
+    fan, req = _fanout(kind, params)
+    return fan.plan(req, chunk)
+
+
+def run_task(
+    kind: str,
+    params: dict[str, Any],
+    start: int,
+    stop: int,
+    worker: str,
+    cancel: Callable[[], bool],
+) -> list[Any] | None:
+    """One chunk of a stored job of a fan-out kind: its records, or None if cancelled."""
+    fan, req = _fanout(kind, params)
+    return fan.run_chunk(req, start, stop, worker, cancel)
+
+
+def aggregate_job(kind: str, params: dict[str, Any], records: Iterable[Any]) -> Result:
+    """The result of a stored job of a fan-out kind from every chunk's records."""
+    fan, req = _fanout(kind, params)
+    return fan.aggregate(req, records)

@@ -20,6 +20,7 @@ from starlette.concurrency import run_in_threadpool
 from spinweb.jobs.backend import JobsBackend, open_backend
 from spinweb.jobs.db import JobView, SQLAlchemyError
 from spinweb.jobs.submit import submit
+from spinweb.schemas.dispersion import DISPERSION_JOB_EXAMPLE
 from spinweb.schemas.errors import RequestInvalid, error
 from spinweb.schemas.jobs import (
     FE_JOB_EXAMPLE,
@@ -34,6 +35,7 @@ from spinweb.schemas.jobs import (
     JobStatus,
 )
 from spinweb.service import check_job
+from spinweb.settings import Settings
 
 from ..deps import SettingsDep
 
@@ -77,6 +79,16 @@ def _get(jobs: JobsBackend, job_id: str) -> JobView:
     return job
 
 
+def _checked(req: JobCreate, settings: Settings) -> tuple[dict[str, Any], dict[str, Any]]:
+    return check_job(
+        req,
+        max_fe_node_steps=settings.max_fe_node_steps,
+        max_dispersion_members=settings.max_dispersion_members,
+        max_t_end=settings.max_t_end,
+        max_samples=settings.max_samples,
+    )
+
+
 _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (named) is hit."}}
 
 
@@ -84,7 +96,7 @@ _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (na
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobCreated,
-    summary="Submit a job (fe, fe_ensemble or sizing)",
+    summary="Submit a job (fe, fe_ensemble, sizing or dispersion)",
     responses={
         202: {"description": "Queued; `Location` is the job's URL."},
         **_422,
@@ -98,6 +110,10 @@ def create_job(
             openapi_examples={
                 "fe": {"summary": "A small FE deployment", "value": FE_JOB_EXAMPLE},
                 "sizing": {"summary": "A Fig. 14 grid", "value": SIZING_JOB_EXAMPLE},
+                "dispersion": {
+                    "summary": "The paper's droop case under tolerances, 1000 members",
+                    "value": DISPERSION_JOB_EXAMPLE,
+                },
             }
         ),
     ],
@@ -109,8 +125,10 @@ def create_job(
     """Check `params` for the kind (422 naming the field), then queue the job.
 
     Limits: at most `SPINWEB_MAX_QUEUED_JOBS` jobs waiting; an `fe` job of at most
-    `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate)."""
-    params, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
+    `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate); a
+    `dispersion` study of at most `SPINWEB_MAX_DISPERSION_MEMBERS` members (an FE study's
+    size counts every member). A dispersion job's members run as tasks on every worker."""
+    params, estimate = _checked(req, settings)
     with _database():
         job = submit(
             jobs.store,
@@ -149,7 +167,7 @@ def estimate_job(req: JobCreate, settings: SettingsDep) -> JobEstimate:
     estimate), but nothing is queued: `fe` answers nodes, elements, time step, steps,
     node-steps and the expected wall time [s] of one worker; `fe_ensemble` the same for all
     members; `sizing` the number of cells."""
-    _, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
+    _, estimate = _checked(req, settings)
     return JobEstimate(
         kind=req.kind, estimate=estimate, max_fe_node_steps=settings.max_fe_node_steps
     )
@@ -205,10 +223,14 @@ def get_result(
     jobs: JobsDep,
     format: Annotated[
         Literal["json", "csv"],
-        Query(description="json: the whole result; csv: the time series (fe) or the cells."),
+        Query(
+            description="json: the whole result; csv: the time series (fe), the cells "
+            "(sizing) or the members (dispersion, fe_ensemble)."
+        ),
     ] = "json",
 ) -> Response:
-    """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`
+    """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`,
+    dispersion: the aggregate (probability, percentiles, sensitivities; its members as CSV)
     (docs/api.md)."""
     job = _get(jobs, job_id)
     if not job.terminal:

@@ -28,7 +28,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InvalidInput, finite, positive
+from ..errors import InvalidInput, finite
+from ..limits import Limit
 
 #: Every reason a member can fail, in the order of the checks (the dynamic three are
 #: judged in time order among themselves).
@@ -46,6 +47,17 @@ CRITERIA = (
 DYNAMIC = ("hub_slow", "retracted", "not_deployed")
 DEFAULT_FE_TAUT_FRACTION = 0.9  # the FE run's own "deployed" flag uses 0.9 at t_end
 WOUND_BACK_RING_FACTOR = 8  # FE coil-back: more than 8 x the tied ring's nodes recaptured
+
+LIMITS: dict[str, Limit] = {
+    "deployed_fraction": Limit(gt=0.0, lt=1.0),
+    "omega_fraction": Limit(ge=0.0, lt=1.0),
+    "horizon": Limit(ge=1.0, le=100.0),
+    "deployed_by": Limit(gt=0.0, unit="s"),
+    "torque_limit": Limit(gt=0.0, unit="N m"),
+    "power_limit": Limit(gt=0.0, unit="W"),
+    "taut_fraction": Limit(gt=0.0, le=1.0),
+}
+"""The range of each criterion (the request models of ``spinweb.schemas.dispersion`` read it)."""
 
 _KEYS = {
     "deployed_fraction",
@@ -94,8 +106,8 @@ class Criteria:
     taut_fraction: float | None = None
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None, kind: str, prefix: str) -> Criteria:
-        """Validate ``criteria`` of a study of ``kind``; errors name ``prefix.<field>``.
+    def from_dict(cls, data: Mapping[str, Any] | None, model: str, prefix: str) -> Criteria:
+        """Validate ``criteria`` of a study of ``model``; errors name ``prefix.<field>``.
 
         An absent field takes its default; an explicit ``null`` turns an optional criterion
         off. ``taut_fraction`` defaults to 0.9 for FE and is refused for analytical studies.
@@ -105,36 +117,35 @@ class Criteria:
             if key not in _KEYS:
                 raise InvalidInput(f"{prefix}.{key}", "is not a known criterion")
 
-        def frac(
-            key: str, default: float, lo: float, lo_inc: bool, hi: float, hi_inc: bool
-        ) -> float:
+        def frac(key: str, default: float) -> float:
             v = finite(f"{prefix}.{key}", d.get(key, default))
-            ok = (v > lo or (lo_inc and v == lo)) and (v < hi or (hi_inc and v == hi))
-            if not ok:
-                b1, b2 = "[" if lo_inc else "(", "]" if hi_inc else ")"
-                raise InvalidInput(f"{prefix}.{key}", f"must be in {b1}{lo:g}, {hi:g}{b2}")
+            lim = LIMITS[key]
+            if not lim.admits(v):
+                lo, hi = (lim.gt, "(") if lim.gt is not None else (lim.ge, "[")
+                up, end = (lim.lt, ")") if lim.lt is not None else (lim.le, "]")
+                raise InvalidInput(f"{prefix}.{key}", f"must be in {hi}{lo:g}, {up:g}{end}")
             return v
 
-        deployed_fraction = frac("deployed_fraction", 0.95, 0.0, False, 1.0, False)
+        deployed_fraction = frac("deployed_fraction", 0.95)
         omega_fraction: float | None = None
         if d.get("omega_fraction", 1.0 / 20.0) is not None:
-            omega_fraction = frac("omega_fraction", 1.0 / 20.0, 0.0, True, 1.0, False)
-        horizon = frac("horizon", 2.0, 1.0, True, 100.0, True)
+            omega_fraction = frac("omega_fraction", 1.0 / 20.0)
+        horizon = frac("horizon", 2.0)
         deployed_by = d.get("deployed_by")
         if deployed_by is not None:
-            deployed_by = positive(f"{prefix}.deployed_by", deployed_by)
+            deployed_by = LIMITS["deployed_by"].check(f"{prefix}.deployed_by", deployed_by)
         coil_back = d.get("coil_back", True)
         if not isinstance(coil_back, bool):
             raise InvalidInput(f"{prefix}.coil_back", "must be true or false")
         limits: dict[str, float | None] = {}
         for key in ("torque_limit", "power_limit"):
             v = d.get(key)
-            limits[key] = None if v is None else positive(f"{prefix}.{key}", v)
+            limits[key] = None if v is None else LIMITS[key].check(f"{prefix}.{key}", v)
         taut: float | None
-        if kind == "fe":
+        if model == "fe":
             taut = None
             if d.get("taut_fraction", DEFAULT_FE_TAUT_FRACTION) is not None:
-                taut = frac("taut_fraction", DEFAULT_FE_TAUT_FRACTION, 0.0, False, 1.0, True)
+                taut = frac("taut_fraction", DEFAULT_FE_TAUT_FRACTION)
         else:
             if d.get("taut_fraction") is not None:
                 raise InvalidInput(f"{prefix}.taut_fraction", "applies to FE studies only")

@@ -15,9 +15,14 @@ Each distribution is given in the dispersed field's own SI unit:
 ``discrete``
     ``values`` (a list of numbers) and optional ``weights`` (non-negative, summing > 0;
     default: equal).
+``perturbation``
+    Not random: member ``k`` gets ``center (1 + k step)`` (``k step`` when ``center`` is 0),
+    the FE ensemble's perturbed copies (:func:`spinweb.core.fe.ensemble.member_rates`);
+    ``step`` in ``(0, 1e-3]``, ``center`` defaults to the base request's value. Only with the
+    study's ``sampling: "perturbation"``.
 
-``mean`` (normal, truncated normal) and ``median`` (lognormal, when ``mean`` is not given)
-default to the base request's value of the field.
+``mean`` (normal, truncated normal), ``median`` (lognormal, when ``mean`` is not given) and
+``center`` (perturbation) default to the base request's value of the field.
 """
 
 from __future__ import annotations
@@ -31,9 +36,23 @@ import numpy as np
 from scipy import stats
 
 from ..errors import InvalidInput, finite, positive
+from ..fe.ensemble import LIMITS as ENSEMBLE_LIMITS
+from ..fe.ensemble import member_rates
+from ..limits import Limit
 from .fields import FieldLimits
 
-KINDS = ("normal", "truncated_normal", "uniform", "lognormal", "discrete")
+#: The range of the distributions' parameters (the request models read it; bounds and
+#: values are checked against the dispersed field's own limits instead).
+PARAM_LIMITS: dict[str, Limit] = {
+    "std": Limit(gt=0.0),
+    "sigma": Limit(gt=0.0, le=10.0),
+    "median": Limit(gt=0.0),
+    "lognormal.mean": Limit(gt=0.0),
+    "weights": Limit(ge=0.0),
+    "step": ENSEMBLE_LIMITS["perturbation"],
+}
+
+KINDS = ("normal", "truncated_normal", "uniform", "lognormal", "discrete", "perturbation")
 MAX_VALUES = 10_000  # most values of a discrete distribution
 MIN_MASS = 1e-12  # a truncation must keep at least this share of the parent normal
 # u is clipped into [U_MIN, 1 - U_MIN] so that an unbounded inverse CDF stays finite
@@ -46,6 +65,7 @@ _PARAMS = {
     "uniform": ({"lower", "upper"}, set()),
     "lognormal": ({"sigma"}, {"median", "mean"}),
     "discrete": ({"values"}, {"weights"}),
+    "perturbation": ({"step"}, {"center"}),
 }
 
 
@@ -82,8 +102,16 @@ class Distribution:
             return stats.lognorm(s=p["sigma"], scale=p["median"])
         return None
 
+    def perturbed(self, members: int) -> np.ndarray:
+        """``perturbation``: the value of each of ``members`` members [field unit]."""
+        p = self.params
+        return np.array(member_rates(p["center"], members, p["step"]), dtype=float)
+
     def ppf(self, u: np.ndarray | Sequence[float]) -> np.ndarray:
-        """Inverse CDF at ``u`` in [0, 1] (clipped into ``[U_MIN, 1 - U_MIN]``)."""
+        """Inverse CDF at ``u`` in [0, 1] (clipped into ``[U_MIN, 1 - U_MIN]``); for the
+        deterministic ``perturbation``, the values of ``len(u)`` members (``u`` unused)."""
+        if self.kind == "perturbation":
+            return self.perturbed(len(np.atleast_1d(np.asarray(u))))
         uu = np.clip(np.asarray(u, dtype=float), U_MIN, 1.0 - U_MIN)
         if self.kind == "discrete":
             values = np.asarray(self.params["values"], dtype=float)
@@ -113,9 +141,13 @@ class Distribution:
             return float(math.sqrt(max(float(np.sum(w * (v - m) ** 2)), 0.0)))
         return float(self.frozen().std())
 
-    def support(self) -> Support:
-        """Where the draws lie (the truncation's ends are closed, lognormal's 0 is open)."""
+    def support(self, members: int = 1) -> Support:
+        """Where the draws lie (the truncation's ends are closed, lognormal's 0 is open);
+        a perturbation's values of ``members`` members."""
         p = self.params
+        if self.kind == "perturbation":
+            v = self.perturbed(members)
+            return Support(float(v.min()), True, float(v.max()), True)
         if self.kind == "normal":
             return Support(-math.inf, False, math.inf, False)
         if self.kind in ("truncated_normal", "uniform"):
@@ -158,7 +190,12 @@ def parse(item: Mapping[str, Any], where: str, base_value: object) -> Distributi
     base = None
     if isinstance(base_value, int | float) and not isinstance(base_value, bool):
         base = float(base_value)
-    default_key = {"normal": "mean", "truncated_normal": "mean", "lognormal": "median"}
+    default_key = {
+        "normal": "mean",
+        "truncated_normal": "mean",
+        "lognormal": "median",
+        "perturbation": "center",
+    }
 
     def need(key: str) -> Any:
         value = item.get(key)
@@ -167,11 +204,7 @@ def parse(item: Mapping[str, Any], where: str, base_value: object) -> Distributi
                 return base
             extra = (
                 " (the base request leaves the field to its default)"
-                if key
-                in (
-                    "mean",
-                    "median",
-                )
+                if key in ("mean", "median", "center")
                 else ""
             )
             raise InvalidInput(f"{where}.{key}", f"is required for the {kind} distribution{extra}")
@@ -207,7 +240,7 @@ def parse(item: Mapping[str, Any], where: str, base_value: object) -> Distributi
         return Distribution(kind, {"lower": lo, "upper": hi})
     if kind == "lognormal":
         sigma = positive(f"{where}.sigma", need("sigma"))
-        if sigma > 10.0:
+        if not PARAM_LIMITS["sigma"].admits(sigma):
             raise InvalidInput(f"{where}.sigma", "must be at most 10 (the std of ln x)")
         if item.get("mean") is not None and item.get("median") is not None:
             raise InvalidInput(f"{where}.mean", "give either median or mean, not both")
@@ -217,6 +250,10 @@ def parse(item: Mapping[str, Any], where: str, base_value: object) -> Distributi
         else:
             median = positive(f"{where}.median", need("median"))
         return Distribution(kind, {"median": median, "sigma": sigma})
+    if kind == "perturbation":
+        center = _number(f"{where}.center", need("center"))
+        step = PARAM_LIMITS["step"].check(f"{where}.step", need("step"))
+        return Distribution(kind, {"center": center, "step": step})
     # discrete
     values = need("values")
     if not isinstance(values, list | tuple) or not values:
@@ -244,12 +281,18 @@ def parse(item: Mapping[str, Any], where: str, base_value: object) -> Distributi
 
 
 def check_within(
-    dist: Distribution, limits: FieldLimits, path: str, where: str, original: Mapping[str, Any]
+    dist: Distribution,
+    limits: FieldLimits,
+    path: str,
+    where: str,
+    original: Mapping[str, Any],
+    members: int = 1,
 ) -> None:
     """:class:`InvalidInput` naming the distribution's own field (``where.lower``,
-    ``where.values[j]``, ``where.distribution``) when its support leaves the limits of the
-    dispersed field ``path``; ``original`` is the request item (for the value's index)."""
-    sup = dist.support()
+    ``where.values[j]``, ``where.distribution``; a perturbation's ``where.center`` or
+    ``where.step``) when its support leaves the limits of the dispersed field ``path``;
+    ``original`` is the request item (for the value's index), ``members`` the study's."""
+    sup = dist.support(members)
     rule = f"{path} must be {limits.describe()}"
     below = sup.lower < limits.lower or (
         sup.lower == limits.lower and sup.lower_closed and not limits.lower_inclusive
@@ -264,6 +307,10 @@ def check_within(
         for j, v in enumerate(raw):
             if not limits.admits(float(v)):
                 raise InvalidInput(f"{where}.values[{j}]", f"{v:g} is outside the limits: {rule}")
+    if dist.kind == "perturbation":
+        at = "center" if not limits.admits(dist.params["center"]) else "step"
+        bound = sup.lower if below else sup.upper
+        raise InvalidInput(f"{where}.{at}", f"member value {bound:g} is outside the limits: {rule}")
     if dist.kind in ("truncated_normal", "uniform"):
         end = "lower" if below else "upper"
         bound = sup.lower if below else sup.upper

@@ -6,10 +6,11 @@ or ``"cable.youngs_modulus"``. Only real-valued fields are dispersible; integers
 ``samples``), choices (``arm_model``, ``law``) and ``mesh_width`` (``S / w`` must be an even
 integer) are not.
 
-The limits here are the core's own rules (those of :class:`~spinweb.core.system.System`,
-:class:`~spinweb.core.control.Control`, the analytical run and
-:class:`~spinweb.core.fe.FEParams`). A caller that validates requests by other models (the
-REST layer's) passes its limits as data, ``{path: FieldLimits}`` or
+The limits are the core's one table of each input (:data:`spinweb.core.system.LIMITS`,
+:data:`spinweb.core.control.LIMITS`, :data:`spinweb.core.analytical.LIMITS`,
+:data:`spinweb.core.fe.params.LIMITS`), which the request models read too, so a study's
+limits are the REST models' limits. A caller with tighter limits of its own (the service's
+settings, e.g. ``SPINWEB_MAX_T_END``) passes them as data, ``{path: FieldLimits}`` or
 ``{path: (lower, lower_inclusive, upper, upper_inclusive)}``; the study applies the tighter
 of both (:func:`field_limits`).
 """
@@ -22,17 +23,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..analytical import MAX_RATE
-from ..analytical import MAX_T_END as ANALYTICAL_MAX_T_END
+from ..analytical import LIMITS as ANALYTICAL
+from ..control import LIMITS as CONTROL
 from ..errors import InvalidInput
-from ..fe.params import (
-    MAX_CFL,
-    MAX_CONTACT_FRICTION,
-    MAX_MASS_DAMPING,
-)
-from ..fe.params import MAX_T_END as FE_MAX_T_END
+from ..fe.params import LIMITS as FE
+from ..limits import Limit
+from ..system import LIMITS as SYSTEM
 
-KINDS = ("analytical", "fe")
+MODELS = ("analytical", "fe")
 INF = math.inf
 
 
@@ -45,6 +43,21 @@ class FieldLimits:
     lower_inclusive: bool = True
     upper: float = INF
     upper_inclusive: bool = True
+
+    @classmethod
+    def of(cls, limit: Limit) -> FieldLimits:
+        """The range of a :class:`~spinweb.core.limits.Limit` (the core's one table)."""
+        lo, lo_inc = -INF, True
+        if limit.gt is not None:
+            lo, lo_inc = float(limit.gt), False
+        elif limit.ge is not None:
+            lo = float(limit.ge)
+        hi, hi_inc = INF, True
+        if limit.lt is not None:
+            hi, hi_inc = float(limit.lt), False
+        elif limit.le is not None:
+            hi = float(limit.le)
+        return cls(lo, lo_inc, hi, hi_inc)
 
     @classmethod
     def coerce(cls, value: FieldLimits | tuple[float, bool, float, bool]) -> FieldLimits:
@@ -101,8 +114,6 @@ class FieldLimits:
 
 
 ANY = FieldLimits()
-POSITIVE = FieldLimits(0.0, False)
-NON_NEGATIVE = FieldLimits(0.0, True)
 
 
 @dataclass(frozen=True)
@@ -114,70 +125,97 @@ class FieldSpec:
     nullable: bool = False
 
 
-_SYSTEM = {
-    "system.hub_mass": FieldSpec(POSITIVE, "kg"),
-    "system.hub_radius": FieldSpec(POSITIVE, "m"),
-    "system.hub_inertia": FieldSpec(POSITIVE, "kg m^2", nullable=True),
-    "system.web_side": FieldSpec(POSITIVE, "m"),
-    "system.web_mass": FieldSpec(NON_NEGATIVE, "kg"),
-    "system.corner_mass": FieldSpec(POSITIVE, "kg"),
-    "system.arm_length": FieldSpec(POSITIVE, "m", nullable=True),
+def _spec(limit: Limit, unit: str, nullable: bool = False, also: Limit | None = None) -> FieldSpec:
+    lim = FieldLimits.of(limit)
+    if also is not None:
+        lim = lim.tighter(FieldLimits.of(also))
+    return FieldSpec(lim, unit, nullable)
+
+
+# the limits are the core's one table of each input (core.system, core.control,
+# core.analytical, core.fe.params: the request models read the same); units and nullability
+_SYSTEM_UNITS = {
+    "hub_mass": ("kg", False),
+    "hub_radius": ("m", False),
+    "hub_inertia": ("kg m^2", True),
+    "web_side": ("m", False),
+    "web_mass": ("kg", False),
+    "corner_mass": ("kg", False),
+    "arm_length": ("m", True),
 }
+_SYSTEM = {
+    f"system.{k}": _spec(SYSTEM[k], unit, nullable) for k, (unit, nullable) in _SYSTEM_UNITS.items()
+}
+_CONTROL_UNITS = {
+    "torque_max": "N m",
+    "omega_max": "rad/s",
+    "off_time": "s",
+    "ramp_time": "s",
+    "torque": "N m",
+    "until_fraction": "1",
+}
+_NULLABLE_CONTROL = {"off_time"}
 
 
-def _control(max_rate: float) -> dict[str, dict[str, FieldSpec]]:
-    rate_pos = FieldLimits(0.0, False, max_rate, True)
-    rate_nonneg = FieldLimits(0.0, True, max_rate, True)
+def _control(rate_cap: Limit | None) -> dict[str, dict[str, FieldSpec]]:
+    """The dispersible numbers of each law; ``rate_cap`` tightens the rates (analytical)."""
     return {
-        "none": {},
-        "droop": {
-            "torque_max": FieldSpec(NON_NEGATIVE, "N m"),
-            "omega_max": FieldSpec(rate_pos, "rad/s"),
-            "off_time": FieldSpec(NON_NEGATIVE, "s", nullable=True),
-        },
-        "spin_up": {
-            "omega_max": FieldSpec(rate_nonneg, "rad/s"),
-            "ramp_time": FieldSpec(POSITIVE, "s"),
-        },
-        "scheduled": {
-            "torque": FieldSpec(ANY, "N m"),
-            "until_fraction": FieldSpec(FieldLimits(0.0, False, 1.0, True), "1"),
-        },
+        law: {
+            name: _spec(
+                limit,
+                _CONTROL_UNITS[name],
+                name in _NULLABLE_CONTROL,
+                rate_cap if name == "omega_max" else None,
+            )
+            for name, limit in fields.items()
+        }
+        for law, fields in CONTROL.items()
     }
 
 
+def _table(table: dict[str, Limit], units: dict[str, tuple[str, bool]]) -> dict[str, FieldSpec]:
+    return {path: _spec(table[path], unit, nullable) for path, (unit, nullable) in units.items()}
+
+
+# the analytical run's own numbers that enter a judged member (the flywheel's allowable
+# rate and power limit only raise warnings of a full run: not dispersible)
 _ANALYTICAL = {
     **_SYSTEM,
-    "simulation.t_end": FieldSpec(FieldLimits(0.0, False, ANALYTICAL_MAX_T_END, True), "s"),
-    "simulation.omega_0": FieldSpec(FieldLimits(0.0, True, MAX_RATE, True), "rad/s", True),
-    "simulation.initial_length": FieldSpec(POSITIVE, "m", nullable=True),
-    "simulation.rtol": FieldSpec(FieldLimits(1e-13, True, 1e-3, True), "1"),
-    "flywheel.inertia": FieldSpec(POSITIVE, "kg m^2"),
+    **_table(
+        ANALYTICAL,
+        {
+            "simulation.t_end": ("s", False),
+            "simulation.omega_0": ("rad/s", True),
+            "simulation.initial_length": ("m", True),
+            "simulation.rtol": ("1", False),
+            "flywheel.inertia": ("kg m^2", False),
+        },
+    ),
     "flywheel.omega_0": FieldSpec(ANY, "rad/s", nullable=True),
-    "flywheel.omega_allowable": FieldSpec(POSITIVE, "rad/s", nullable=True),
-    "flywheel.radius": FieldSpec(POSITIVE, "m", nullable=True),
-    "flywheel.safety_factor": FieldSpec(FieldLimits(1.0, True, INF, True), "1"),
-    "flywheel.power_limit": FieldSpec(POSITIVE, "W", nullable=True),
 }
 
 _FE = {
-    **{k: v for k, v in _SYSTEM.items() if k not in ("system.web_mass", "system.arm_length")},
-    "system.web_mass": FieldSpec(POSITIVE, "kg"),  # the FE cables need a mass
-    "simulation.t_end": FieldSpec(FieldLimits(0.0, False, FE_MAX_T_END, True), "s"),
-    "simulation.omega_0": FieldSpec(NON_NEGATIVE, "rad/s", nullable=True),
-    "cable.youngs_modulus": FieldSpec(POSITIVE, "Pa"),
-    "cable.density": FieldSpec(POSITIVE, "kg/m^3"),
-    "damping": FieldSpec(FieldLimits(0.0, True, 1.0, False), "1"),
-    "mass_damping": FieldSpec(FieldLimits(0.0, True, MAX_MASS_DAMPING, True), "1/s"),
-    "contact_friction": FieldSpec(
-        FieldLimits(0.0, True, MAX_CONTACT_FRICTION, True), "1", nullable=True
+    **{k: v for k, v in _SYSTEM.items() if k != "system.arm_length"},
+    # the FE cables need a mass (FEParams: web_mass > 0)
+    "system.web_mass": _spec(Limit(gt=0.0), "kg"),
+    **_table(
+        FE,
+        {
+            "simulation.t_end": ("s", False),
+            "simulation.omega_0": ("rad/s", True),
+            "cable.youngs_modulus": ("Pa", False),
+            "cable.density": ("kg/m^3", False),
+            "damping": ("1", False),
+            "mass_damping": ("1/s", False),
+            "contact_friction": ("1", True),
+            "cfl": ("1", False),
+            "hold_factor": ("1", False),
+            "coil_prestrain": ("1", False),
+        },
     ),
-    "cfl": FieldSpec(FieldLimits(0.0, False, MAX_CFL, True), "1"),
-    "hold_factor": FieldSpec(FieldLimits(0.0, True, 1e6, True), "1"),
-    "coil_prestrain": FieldSpec(FieldLimits(0.0, True, 0.01, True), "1"),
 }
-_FE_ARMS_ONLY = {"system.arm_length": FieldSpec(POSITIVE, "m", nullable=True)}
-_FE_TWO_STEP_ONLY = {"release_time": FieldSpec(POSITIVE, "s")}
+_FE_ARMS_ONLY = {"system.arm_length": _SYSTEM["system.arm_length"]}
+_FE_TWO_STEP_ONLY = {"release_time": _spec(FE["release_time"], "s")}
 
 
 def _law(base: Mapping[str, Any]) -> str:
@@ -186,21 +224,21 @@ def _law(base: Mapping[str, Any]) -> str:
     return law if isinstance(law, str) else "none"
 
 
-def catalogue(kind: str, base: Mapping[str, Any]) -> dict[str, FieldSpec]:
-    """Every dispersible field of a base request of ``kind`` (its law and deployment)."""
-    if kind == "analytical":
+def catalogue(model: str, base: Mapping[str, Any]) -> dict[str, FieldSpec]:
+    """Every dispersible field of a base request of ``model`` (its law and deployment)."""
+    if model == "analytical":
         fields = dict(_ANALYTICAL)
-        control = _control(MAX_RATE)
-    elif kind == "fe":
+        control = _control(ANALYTICAL["control.omega_max"])
+    elif model == "fe":
         fields = dict(_FE)
         deployment = base.get("deployment") or "one_step"
         if deployment == "arms":
             fields.update(_FE_ARMS_ONLY)
         if deployment == "two_step":
             fields.update(_FE_TWO_STEP_ONLY)
-        control = _control(INF)
+        control = _control(None)
     else:
-        raise InvalidInput("kind", f"must be one of {', '.join(KINDS)}")
+        raise InvalidInput("model", f"must be one of {', '.join(MODELS)}")
     for name, spec in control.get(_law(base), {}).items():
         fields[f"control.{name}"] = spec
     return fields
@@ -233,7 +271,7 @@ def with_values(request: Mapping[str, Any], values: Mapping[str, float]) -> dict
 
 
 def field_limits(
-    kind: str,
+    model: str,
     base: Mapping[str, Any],
     path: object,
     where: str,
@@ -245,13 +283,13 @@ def field_limits(
     """
     if not isinstance(path, str) or not path:
         raise InvalidInput(where, "must be a field path such as 'system.hub_mass'")
-    fields = catalogue(kind, base)
+    fields = catalogue(model, base)
     spec = fields.get(path)
     if spec is None:
         names = ", ".join(sorted(fields))
         raise InvalidInput(
             where,
-            f"{path!r} is not a dispersible number of this {kind} request "
+            f"{path!r} is not a dispersible number of this {model} request "
             f"(law {_law(base)!r}); the dispersible fields are: {names}",
         )
     value = get_path(base, path)  # None: left to its default, which the draw replaces

@@ -3,7 +3,7 @@
 A *runner* takes a member's request (the base request with the drawn values set) and the
 criteria, and returns an :class:`Outcome`: the first failed criterion (or ``None``) and the
 summary figures. :func:`run_analytical` and :func:`run_fe` are the runners of the two
-request kinds. A :class:`Member` is what a study keeps of a member: its index, its drawn
+models. A :class:`Member` is what a study keeps of a member: its index, its drawn
 inputs, its outcome and (set by a queued fan-out) the worker that ran it; it goes to JSON
 and back exactly (:meth:`Member.to_dict`, :meth:`Member.from_dict`).
 """
@@ -39,7 +39,7 @@ from .criteria import (
     static_verdict,
 )
 
-#: Summary figures of a member, per request kind, with their units. Analytical figures are
+#: Summary figures of a member, per model, with their units. Analytical figures are
 #: taken over the judged window (as the sizing search's), FE figures over the whole run.
 FIGURES = {
     "analytical": {
@@ -66,11 +66,13 @@ Cancel = Callable[[], bool]
 @dataclass
 class Outcome:
     """What a runner returns: ``failed`` (a criterion name, ``None`` for a success),
-    the summary ``figures`` (``None`` where a figure does not exist) and a ``message``."""
+    the summary ``figures`` (``None`` where a figure does not exist) and a ``message``;
+    ``cancelled`` when ``cancel()`` stopped the run before its end (no verdict)."""
 
     failed: str | None
     figures: dict[str, float | None]
     message: str = ""
+    cancelled: bool = False
 
 
 class Runner(Protocol):
@@ -233,7 +235,7 @@ def _judged(a: AnalyticalInputs, criteria: Criteria, t_final: float, omega_min: 
 def run_analytical(
     request: Mapping[str, Any], criteria: Criteria, cancel: Cancel | None = None
 ) -> Outcome:
-    """Run and judge an analytical member (the runner of ``kind = "analytical"``).
+    """Run and judge an analytical member (the runner of ``model = "analytical"``).
 
     The integration is the sizing search's judged one (the compiled integrator in criteria
     mode): it stops at ``|omega_h| = omega_fraction omega_ref`` or, after ``t_1``, at
@@ -319,14 +321,14 @@ def _first_time(t: np.ndarray, mask: np.ndarray) -> float | None:
 
 
 def run_fe(request: Mapping[str, Any], criteria: Criteria, cancel: Cancel | None = None) -> Outcome:
-    """Run and judge an FE member (the runner of ``kind = "fe"``), without snapshots.
+    """Run and judge an FE member (the runner of ``model = "fe"``), without snapshots.
 
     Judged from the samples of the run's output grid: ``t_1`` is the first sample with the
     corners at ``deployed_fraction S / sqrt(2)`` from the axis (arms-only: ``L`` at the
     fraction of ``H``); ``hub_slow`` the first sample in ``[0, horizon t_1]`` at or below
     the limit after one above it; ``retracted`` the first sample in ``(t_1, horizon t_1]``
     below the fraction; coil-back the hub's recapture of nodes in that window; the taut
-    fraction at ``t_end``. Raises ``InterruptedError`` when ``cancel()`` stops the run.
+    fraction at ``t_end``. ``cancel()`` stops the run: the outcome is ``cancelled``.
     """
     from ..fe.solver import run
 
@@ -336,7 +338,7 @@ def run_fe(request: Mapping[str, Any], criteria: Criteria, cancel: Cancel | None
         raise InvalidInput("criteria.deployed_by", "must be at most the FE run's t_end")
     r = run(p, cancel=cancel)
     if r.status == "cancelled":
-        raise InterruptedError(r.message)
+        return Outcome(None, {}, r.message, cancelled=True)
     s = r.series
     t = s["t"]
     summ = r.summary

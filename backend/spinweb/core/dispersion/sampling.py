@@ -22,6 +22,10 @@ all the others. Methods:
     ``A`` (the first ``d`` columns, members ``0 .. n-1``), ``B`` (the others, members
     ``n .. 2n-1``) and for each input ``i`` the matrix ``AB_i`` = ``A`` with column ``i``
     from ``B`` (members ``(2 + i) n .. (3 + i) n - 1``).
+``perturbation``
+    Not a design: member ``k`` of every input is its deterministic ``perturbation``
+    distribution's ``k``-th value (the FE ensemble's copies); the unit points are unused
+    (zeros).
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from scipy.stats import qmc
 
 from ..errors import InvalidInput
 
-METHODS = ("mc", "lhs", "sobol", "saltelli")
+METHODS = ("mc", "lhs", "sobol", "saltelli", "perturbation")
 _CACHE_SIZE = 4
 _cache: OrderedDict[tuple[str, int, int, int], np.ndarray] = OrderedDict()
 _lock = threading.Lock()
@@ -62,6 +66,8 @@ def saltelli_base(members: int, dimensions: int) -> int:
 
 def _generate(method: str, n: int, d: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
+    if method == "perturbation":
+        return np.zeros((n, d))
     if method == "mc":
         return rng.random((n, d))
     if method == "lhs":

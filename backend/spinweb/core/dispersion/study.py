@@ -29,11 +29,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInput, finite
+from ..limits import Limit
+from ..result import Status
 from . import sampling as S
 from . import statistics as ST
 from .criteria import CRITERIA, Criteria
 from .distributions import Distribution, check_within, parse
-from .fields import KINDS, FieldLimits, field_limits, get_path, with_values
+from .fields import MODELS, FieldLimits, field_limits, get_path, with_values
 from .members import FIGURES, RUNNERS, Cancel, Member, Runner, analytical_inputs, fe_inputs
 from .results import DispersionResult
 
@@ -41,10 +43,18 @@ MAX_MEMBERS = 100_000  # hard limit of the core; the service's settings can only
 MAX_DISPERSED = 32
 MAX_SEED = 2**53 - 1  # seeds stay exact in JSON clients that hold numbers as doubles
 DEFAULT_MEMBERS = {"analytical": 1000, "fe": 16}
+DEFAULT_MODEL = "analytical"
 DEFAULT_SAMPLING = "mc"
 DEFAULT_SEED = 0
 DEFAULT_CONFIDENCE = 0.95
-_KEYS = {"kind", "base", "dispersed", "members", "seed", "sampling", "criteria", "confidence"}
+LIMITS: dict[str, Limit] = {
+    "members": Limit(ge=1, le=MAX_MEMBERS, integer=True),
+    "seed": Limit(ge=0, le=MAX_SEED, integer=True),
+    "confidence": Limit(ge=0.5, le=0.9999),
+}
+"""The range of a study's own numbers (the request models read it; ``dispersed`` holds 1 to
+:data:`MAX_DISPERSED` inputs)."""
+_KEYS = {"model", "base", "dispersed", "members", "seed", "sampling", "criteria", "confidence"}
 
 Progress = Callable[[int, int], None]
 Limits = Mapping[str, FieldLimits | tuple[float, bool, float, bool]]
@@ -74,9 +84,9 @@ def _integer(where: str, value: object, lo: int, hi: int, rule: str | None = Non
     return int(value)
 
 
-def _validate_base(kind: str, base: Mapping[str, Any], prefix: str = "base") -> None:
+def _validate_base(model: str, base: Mapping[str, Any], prefix: str = "base") -> None:
     try:
-        if kind == "analytical":
+        if model == "analytical":
             analytical_inputs(base)
         else:
             fe_inputs(base)
@@ -84,8 +94,11 @@ def _validate_base(kind: str, base: Mapping[str, Any], prefix: str = "base") -> 
         raise InvalidInput(f"{prefix}.{exc.field}", exc.rule) from exc
 
 
-def _end_params(dist: Distribution) -> list[tuple[str, float]]:
+def _end_params(dist: Distribution, members: int) -> list[tuple[str, float]]:
     """(field of the item, value) at each finite end of the distribution's support."""
+    if dist.kind == "perturbation":
+        v = dist.perturbed(members)
+        return [("center", float(v[0])), ("step", float(v[-1]))]
     if dist.kind in ("uniform", "truncated_normal"):
         out = []
         for key in ("lower", "upper"):
@@ -101,9 +114,10 @@ def _end_params(dist: Distribution) -> list[tuple[str, float]]:
 
 @dataclass(frozen=True)
 class Study:
-    """A validated dispersion study (build it with :meth:`from_dict`)."""
+    """A validated dispersion study (build it with :meth:`from_dict`); ``model`` is the
+    model its members run, ``"analytical"`` or ``"fe"``."""
 
-    kind: str
+    model: str
     base: dict[str, Any]
     dispersed: tuple[DispersedInput, ...]
     members: int
@@ -131,34 +145,39 @@ class Study:
         if not isinstance(data, Mapping):
             raise InvalidInput("study", "must be an object")
         for key in data:
+            if key == "kind":
+                raise InvalidInput(
+                    "kind", f"is now 'model': the model of the members, {' or '.join(MODELS)}"
+                )
             if key not in _KEYS:
                 raise InvalidInput(str(key), "is not a known field of a dispersion study")
-        kind = data.get("kind", "analytical")
-        if kind not in KINDS:
-            raise InvalidInput("kind", f"must be one of {', '.join(KINDS)}")
+        model = data.get("model", DEFAULT_MODEL)
+        if model not in MODELS:
+            raise InvalidInput("model", f"must be one of {', '.join(MODELS)}")
         base = data.get("base")
         if not isinstance(base, Mapping):
             raise InvalidInput("base", "is required: the request of one run (an object)")
         base = _json_copy(base)
-        _validate_base(kind, base)
+        _validate_base(model, base)
 
         # members, seed, sampling
         hard = MAX_MEMBERS if max_members is None else min(int(max_members), MAX_MEMBERS)
         name = limit_name if hard < MAX_MEMBERS else "the most a study may have"
         members = _integer(
             "members",
-            data.get("members", min(DEFAULT_MEMBERS[kind], hard)),
+            data.get("members", min(DEFAULT_MEMBERS[model], hard)),
             1,
             hard,
             f"must be between 1 and {hard} ({name})",
         )
-        seed = _integer("seed", data.get("seed", DEFAULT_SEED), 0, MAX_SEED)
+        seed = _integer("seed", data.get("seed", DEFAULT_SEED), LIMITS["seed"].ge or 0, MAX_SEED)
         method = data.get("sampling", DEFAULT_SAMPLING)
         if method not in S.METHODS:
             raise InvalidInput("sampling", f"must be one of {', '.join(S.METHODS)}")
         confidence = finite("confidence", data.get("confidence", DEFAULT_CONFIDENCE))
-        if not 0.5 <= confidence <= 0.9999:
-            raise InvalidInput("confidence", "must be between 0.5 and 0.9999")
+        lim = LIMITS["confidence"]
+        if not lim.admits(confidence):
+            raise InvalidInput("confidence", f"must be between {lim.ge:g} and {lim.le:g}")
 
         # the dispersed inputs
         items = data.get("dispersed")
@@ -173,7 +192,7 @@ class Study:
             if not isinstance(item, Mapping):
                 raise InvalidInput(where, "must be an object with path and distribution")
             path = item.get("path")
-            spec = field_limits(kind, base, path, f"{where}.path", limits)
+            spec = field_limits(model, base, path, f"{where}.path", limits)
             assert isinstance(path, str)
             if path in seen:
                 raise InvalidInput(
@@ -181,11 +200,17 @@ class Study:
                 )
             seen[path] = i
             dist = parse(item, where, get_path(base, path))
-            check_within(dist, spec.limits, path, where, item)
+            if (dist.kind == "perturbation") != (method == "perturbation"):
+                raise InvalidInput(
+                    f"{where}.distribution",
+                    "a perturbation distribution goes with sampling 'perturbation', and that "
+                    "sampling takes perturbation distributions only",
+                )
+            check_within(dist, spec.limits, path, where, item, members)
             # the request at each finite end of the support must be valid on its own
-            for key, value in _end_params(dist):
+            for key, value in _end_params(dist, members):
                 try:
-                    _validate_base(kind, with_values(base, {path: value}), "base")
+                    _validate_base(model, with_values(base, {path: value}), "base")
                 except InvalidInput as exc:
                     at = f"{where}.{key}"
                     if key == "values":
@@ -197,9 +222,12 @@ class Study:
                     ) from exc
             # and at its median (this catches what an unbounded one would break everywhere,
             # e.g. a flywheel rate without the flywheel's inertia)
-            mid = float(dist.ppf([0.5])[0])
+            if dist.kind == "perturbation":
+                mid = float(dist.perturbed(members)[members // 2])
+            else:
+                mid = float(dist.ppf([0.5])[0])
             try:
-                _validate_base(kind, with_values(base, {path: mid}), "base")
+                _validate_base(model, with_values(base, {path: mid}), "base")
             except InvalidInput as exc:
                 raise InvalidInput(
                     f"{where}.path",
@@ -218,8 +246,8 @@ class Study:
                 "points hold for a power of 2 (e.g. "
                 f"{2 ** math.floor(math.log2(members))} or {2 ** math.ceil(math.log2(members))})"
             )
-        criteria = Criteria.from_dict(data.get("criteria"), kind, "criteria")
-        if kind == "fe" and criteria.deployed_by is not None:
+        criteria = Criteria.from_dict(data.get("criteria"), model, "criteria")
+        if model == "fe" and criteria.deployed_by is not None:
             t_end = fe_inputs(base).t_end
             if criteria.deployed_by > t_end:
                 raise InvalidInput(
@@ -227,7 +255,7 @@ class Study:
                     f"must be at most the FE run's simulation.t_end ({t_end:g} s)",
                 )
         return cls(
-            kind=kind,
+            model=model,
             base=base,
             dispersed=tuple(dispersed),
             members=members,
@@ -289,7 +317,7 @@ class Study:
     def as_dict(self) -> dict[str, Any]:
         """The definition as a request (JSON-ready), defaults filled in."""
         return {
-            "kind": self.kind,
+            "model": self.model,
             "base": _json_copy(self.base),
             "dispersed": [d.as_dict() for d in self.dispersed],
             "members": self.members,
@@ -310,18 +338,26 @@ def _json_copy(obj: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def evaluate_member(
-    study: Study, k: int, runner: Runner | None = None, cancel: Cancel | None = None
-) -> Member:
-    """Run and judge member ``k``. A drawn request the model refuses is the member's
-    outcome ``invalid_input`` (naming the field), not an error of the study."""
-    run = runner or RUNNERS[study.kind]
+    study: Study,
+    k: int,
+    runner: Runner | None = None,
+    cancel: Cancel | None = None,
+    worker: str | None = None,
+) -> Member | None:
+    """Run and judge member ``k`` (``worker``: who ran it, recorded in the member). A drawn
+    request the model refuses is the member's outcome ``invalid_input`` (naming the field),
+    not an error of the study. ``None`` when ``cancel()`` stopped the run: a member is
+    recorded only when it ran to its end."""
+    run = runner or RUNNERS[study.model]
     inputs = study.member_inputs(k)
     try:
         out = run(with_values(study.base, inputs), study.criteria, cancel)
     except InvalidInput as exc:
-        figures: dict[str, float | None] = dict.fromkeys(FIGURES[study.kind])
-        return Member(k, inputs, "invalid_input", figures, f"{exc.field}: {exc.rule}")
-    return Member(k, inputs, out.failed, dict(out.figures), out.message)
+        figures: dict[str, float | None] = dict.fromkeys(FIGURES[study.model])
+        return Member(k, inputs, "invalid_input", figures, f"{exc.field}: {exc.rule}", worker)
+    if out.cancelled:
+        return None
+    return Member(k, inputs, out.failed, dict(out.figures), out.message, worker)
 
 
 def evaluate_members(
@@ -329,13 +365,19 @@ def evaluate_members(
     indices: Iterable[int],
     runner: Runner | None = None,
     cancel: Cancel | None = None,
+    worker: str | None = None,
 ) -> list[Member]:
-    """Members ``indices`` (a chunk), in order. Raises ``InterruptedError`` on cancel."""
+    """Members ``indices`` (a chunk), in order; ``cancel()`` is polled between members (and
+    inside an FE run). A cancelled chunk returns the members that ran to their end, fewer
+    than ``indices``: the caller compares the lengths."""
     out = []
     for k in indices:
         if cancel is not None and cancel():
-            raise InterruptedError("the study was cancelled")
-        out.append(evaluate_member(study, k, runner, cancel))
+            break
+        m = evaluate_member(study, k, runner, cancel, worker)
+        if m is None:
+            break
+        out.append(m)
     return out
 
 
@@ -352,7 +394,8 @@ def run_study(
     ``workers`` threads run chunks of members at once (the compiled kernels release the
     GIL; ``None``: the machine's cores); the result does not depend on it.
     ``progress(done, total)`` after each chunk; ``cancel()`` is polled between members
-    and stops the study with ``InterruptedError``.
+    (and inside an FE run): a cancelled study is a result with ``status = "cancelled"`` and
+    the aggregate of the members that ran (:func:`aggregate` with ``cancelled=True``).
     """
     st = Study.coerce(study)
     n = st.members
@@ -372,6 +415,9 @@ def run_study(
     def work(i: int) -> None:
         nonlocal done
         results[i] = evaluate_members(st, parts[i], runner, is_cancelled)
+        if len(results[i]) < len(parts[i]):
+            stop.set()  # cancelled: the other chunks stop at their next member
+            return
         with lock:
             done += len(parts[i])
             if progress is not None:
@@ -381,11 +427,12 @@ def run_study(
     first = evaluate_members(st, range(0, 1), runner, is_cancelled)
     parts[0] = range(1, parts[0].stop)
     with lock:
-        done = 1
-    if threads == 1:
+        done = len(first)
+    if first and threads == 1:
         for i in range(len(parts)):
-            work(i)
-    else:
+            if not stop.is_set():
+                work(i)
+    elif first:
         with ThreadPoolExecutor(max_workers=threads) as pool:
             futures = [pool.submit(work, i) for i in range(len(parts))]
             try:
@@ -395,20 +442,20 @@ def run_study(
                 stop.set()
                 raise
     members = first + [m for part in results for m in part]
-    return aggregate(st, members)
+    return aggregate(st, members, cancelled=len(members) < n)
 
 
 # ---- the aggregate ------------------------------------------------------------------------
 
 
-def _check_members(study: Study, members: Sequence[Member]) -> list[Member]:
+def _check_members(study: Study, members: Sequence[Member], complete: bool = True) -> list[Member]:
     by_index: dict[int, Member] = {}
     dup: list[int] = []
     for m in members:
         if m.index in by_index:
             dup.append(m.index)
         by_index[m.index] = m
-    missing = [k for k in range(study.members) if k not in by_index]
+    missing = [k for k in range(study.members) if k not in by_index] if complete else []
     extra = sorted(k for k in by_index if not 0 <= k < study.members)
     if dup or missing or extra:
         raise ValueError(
@@ -416,7 +463,7 @@ def _check_members(study: Study, members: Sequence[Member]) -> list[Member]:
             f"missing {missing[:10]}{'...' if len(missing) > 10 else ''}, "
             f"duplicated {sorted(set(dup))[:10]}, out of range {extra[:10]}"
         )
-    ordered = [by_index[k] for k in range(study.members)]
+    ordered = [by_index[k] for k in sorted(by_index)]
     X = study.design
     for m in ordered:
         row = [m.inputs.get(p) for p in study.paths]
@@ -427,18 +474,23 @@ def _check_members(study: Study, members: Sequence[Member]) -> list[Member]:
     return ordered
 
 
-def aggregate(study: Study, members: Sequence[Member | Mapping[str, Any]]) -> DispersionResult:
+def aggregate(
+    study: Study, members: Sequence[Member | Mapping[str, Any]], cancelled: bool = False
+) -> DispersionResult:
     """The result of a study from every member's record, each exactly once, in any order.
 
     A pure function of ``study`` and ``members``: the same list gives the same result,
-    however it was computed (one process, threads, workers of a queue).
+    however it was computed (one process, threads, workers of a queue). ``cancelled``: the
+    members of a stopped study (any subset, each at most once); the result's status is
+    ``cancelled`` and its figures are those of the members that ran (no Sobol' indices).
     """
     recs = [m if isinstance(m, Member) else Member.from_dict(m) for m in members]
-    ordered = _check_members(study, recs)
-    figures = list(FIGURES[study.kind])
-    est = study.estimation_members
-    used = [ordered[k] for k in est]
-    X = study.design[est]
+    ordered = _check_members(study, recs, complete=not cancelled)
+    figures = list(FIGURES[study.model])
+    have = {m.index: m for m in ordered}
+    est = [int(k) for k in study.estimation_members if int(k) in have]
+    used = [have[k] for k in est]
+    X = study.design[np.array(est, dtype=int)] if est else np.empty((0, study.dimensions))
     ok = np.array([m.success for m in used], dtype=bool)
     k_succ = int(ok.sum())
     n_est = len(used)
@@ -461,7 +513,7 @@ def aggregate(study: Study, members: Sequence[Member | Mapping[str, Any]]) -> Di
     sens: dict[str, Any] = {"inputs": study.paths, "spearman": spear}
     sobol: dict[str, Any] | None = None
     note = ""
-    if study.sampling == "saltelli":
+    if study.sampling == "saltelli" and not cancelled:
         nb = S.saltelli_base(study.members, study.dimensions)
         rng = np.random.default_rng(np.random.SeedSequence([study.seed, 0x5B01]))
         sobol = {}
@@ -481,6 +533,8 @@ def aggregate(study: Study, members: Sequence[Member | Mapping[str, Any]]) -> Di
                 f"no Sobol' indices of {', '.join(skipped)}: some members lack the figure "
                 "(e.g. not deployed), and the estimators need it for every member"
             )
+    elif study.sampling == "saltelli":
+        note = "no Sobol' indices: the study was cancelled before every member ran"
     else:
         note = (
             "Sobol' indices need the saltelli sampling (n (d + 2) members); "
@@ -503,14 +557,26 @@ def aggregate(study: Study, members: Sequence[Member | Mapping[str, Any]]) -> Di
 
     bad = [m for m in ordered if m.failed in ("run_failed", "invalid_input")]
     lo, hi = prob["interval"]
-    message = (
-        f"{k_succ} of {n_est} members succeeded: P = {prob['estimate']:.4g} "
-        f"({100 * study.confidence:g} % interval {lo:.4g} to {hi:.4g}, Clopper-Pearson)"
-    )
-    status = "succeeded"
+    if n_est:
+        message = (
+            f"{k_succ} of {n_est} members succeeded: P = {prob['estimate']:.4g} "
+            f"({100 * study.confidence:g} % interval {lo:.4g} to {hi:.4g}, Clopper-Pearson)"
+        )
+    else:
+        message = "no member ran"
+    status, failure = Status.SUCCEEDED, None
     warnings = list(study.warnings)
-    if bad:
-        status = "failed"
+    if cancelled:
+        status = Status.CANCELLED
+        message = (
+            f"Cancelled after {len(ordered)} of {study.members} members; over those: {message}"
+        )
+        warnings.append(
+            f"the study was cancelled: its figures are over the {len(ordered)} members that "
+            f"ran, not the {study.members} of the design"
+        )
+    elif bad:
+        status, failure = Status.FAILED, "member_failed"
         first = bad[0]
         message = (
             f"{len(bad)} of {study.members} members could not be judged (counted as failures); "
@@ -518,11 +584,12 @@ def aggregate(study: Study, members: Sequence[Member | Mapping[str, Any]]) -> Di
         )
         warnings.append(message)
     units = {d.path: d.unit for d in study.dispersed}
-    units.update(FIGURES[study.kind])
+    units.update(FIGURES[study.model])
     return DispersionResult(
         status=status,
         message=message,
-        kind=study.kind,
+        failure=failure,
+        model=study.model,
         study=study.as_dict(),
         members=ordered,
         probability=prob,
@@ -545,6 +612,8 @@ def _methods(study: Study) -> dict[str, str]:
             "sobol": "scrambled Sobol' points (scipy.stats.qmc.Sobol, random_base2)",
             "saltelli": "Saltelli design A, B, AB_i from scrambled Sobol' points in 2 d "
             "dimensions; probability, percentiles and correlations from A and B",
+            "perturbation": "deterministic perturbed copies, member k at center (1 + k step) "
+            "(the FE ensemble's members): not a sample of a distribution",
         }[study.sampling],
         "inverse_cdf": "scipy.stats ppf of each distribution (discrete: cumulative weights)",
         "interval": "clopper-pearson: exact binomial interval from scipy.stats.beta; "
@@ -552,6 +621,9 @@ def _methods(study: Study) -> dict[str, str]:
         "interval_assumes": (
             "independent members: exact for mc"
             if independent
+            else "random members, which perturbed copies are not: the estimate is the share "
+            "of the copies that succeeded, and the interval measures nothing but their number"
+            if study.sampling == "perturbation"
             else "independent members, which this design's are not: for lhs the estimate's "
             "variance is at most N/(N-1) times that of mc, so the interval is close and "
             "usually conservative; for sobol and saltelli no such bound holds for a pass/fail "

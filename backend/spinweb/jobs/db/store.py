@@ -1,4 +1,4 @@
-"""Job records in a real database through SQLAlchemy 2.x: a SQLite file or PostgreSQL.
+"""The job store: every read and every state change of a job, one conditional ``UPDATE``.
 
 The record is the truth about a job; the queue (Huey) only carries "run job <id>" messages,
 at most once. Every change of state is one conditional ``UPDATE`` (``WHERE status = ...``
@@ -10,6 +10,8 @@ and, for a running job, ``WHERE run_token = ...``), so that
   nor finish, nor store a result for it: its token no longer matches,
 - every job ends exactly once.
 
+The child tasks of a job that fans out follow the same rules (:mod:`.tasks`).
+
 Times are naive UTC datetimes from the clock of the process that writes them (NTP-synced
 machines; the heartbeat timeout is far above any skew).
 """
@@ -18,191 +20,40 @@ from __future__ import annotations
 
 import logging
 import threading
-import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
-from datetime import UTC, datetime, timedelta
-from pathlib import Path
+from datetime import timedelta
 from typing import Any
 
-from sqlalchemy import (
-    JSON,
-    Boolean,
-    DateTime,
-    Float,
-    ForeignKey,
-    Integer,
-    String,
-    Text,
-    create_engine,
-    event,
-    func,
-    select,
-    update,
-)
-from sqlalchemy.engine import Engine, make_url
-from sqlalchemy.exc import DBAPIError, SQLAlchemyError
-from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+from sqlalchemy import func, select, update
+from sqlalchemy.exc import DBAPIError
+from sqlalchemy.orm import Session, sessionmaker
 
-from spinweb.schemas.jobs import JOB_KINDS, JOB_STATUSES
 from spinweb.schemas.jobs import iso_time as _iso
+
+from .tables import (
+    CANCELLED,
+    FAILED,
+    QUEUED,
+    RUNNING,
+    TERMINAL,
+    Base,
+    Job,
+    JobResult,
+    JobView,
+    Reaped,
+    make_engine,
+    new_id,
+    utcnow,
+)
+from .tasks import TaskMethods
 
 log = logging.getLogger("spinweb.jobs")
 
-# the statuses and kinds of the request models, the one place they are defined
-STATUSES = JOB_STATUSES
-QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED = STATUSES
-TERMINAL = frozenset({SUCCEEDED, FAILED, CANCELLED})
-KINDS = JOB_KINDS
 
-
-def utcnow() -> datetime:
-    """Now, as a naive UTC datetime (the form stored in the database)."""
-    return datetime.now(UTC).replace(tzinfo=None)
-
-
-def new_id() -> str:
-    """A new job id: 32 hex digits."""
-    return uuid.uuid4().hex
-
-
-class Base(DeclarativeBase):
-    """Declarative base of the job tables."""
-
-
-class Job(Base):
-    """One job: what to run, where it stands, who runs it."""
-
-    __tablename__ = "spinweb_jobs"
-
-    id: Mapped[str] = mapped_column(String(32), primary_key=True)
-    kind: Mapped[str] = mapped_column(String(16), index=True)
-    status: Mapped[str] = mapped_column(String(16), index=True)
-    params: Mapped[dict[str, Any]] = mapped_column(JSON)
-    estimate: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
-    progress: Mapped[float] = mapped_column(Float, default=0.0)
-    message: Mapped[str] = mapped_column(Text, default="")
-    error: Mapped[str | None] = mapped_column(Text, nullable=True)
-    attempts: Mapped[int] = mapped_column(Integer, default=0)
-    max_attempts: Mapped[int] = mapped_column(Integer, default=1)
-    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
-    worker: Mapped[str | None] = mapped_column(String(255), nullable=True)
-    run_token: Mapped[str | None] = mapped_column(String(32), nullable=True)
-    history: Mapped[list[dict[str, Any]]] = mapped_column(JSON, default=list)
-    created_at: Mapped[datetime] = mapped_column(DateTime, index=True)
-    enqueued_at: Mapped[datetime | None] = mapped_column(DateTime, nullable=True)
-    started_at: Mapped[datetime | None] = mapped_column(DateTime, nullable=True)
-    heartbeat_at: Mapped[datetime | None] = mapped_column(DateTime, nullable=True)
-    finished_at: Mapped[datetime | None] = mapped_column(DateTime, nullable=True)
-    updated_at: Mapped[datetime] = mapped_column(DateTime)
-    result_bytes: Mapped[int | None] = mapped_column(Integer, nullable=True)
-
-
-class JobResult(Base):
-    """The stored result of a job (JSON and, where the kind has one, CSV)."""
-
-    __tablename__ = "spinweb_job_results"
-
-    job_id: Mapped[str] = mapped_column(
-        String(32), ForeignKey("spinweb_jobs.id", ondelete="CASCADE"), primary_key=True
-    )
-    json_text: Mapped[str] = mapped_column(Text)
-    csv_text: Mapped[str | None] = mapped_column(Text, nullable=True)
-    created_at: Mapped[datetime] = mapped_column(DateTime)
-
-
-@dataclass(frozen=True)
-class JobView:
-    """A detached snapshot of a job record (safe to use after the session closed)."""
-
-    id: str
-    kind: str
-    status: str
-    params: dict[str, Any]
-    estimate: dict[str, Any] | None
-    progress: float
-    message: str
-    error: str | None
-    attempts: int
-    max_attempts: int
-    cancel_requested: bool
-    worker: str | None
-    history: list[dict[str, Any]]
-    created_at: datetime
-    enqueued_at: datetime | None
-    started_at: datetime | None
-    heartbeat_at: datetime | None
-    finished_at: datetime | None
-    updated_at: datetime
-    result_bytes: int | None
-
-    @classmethod
-    def of(cls, job: Job) -> JobView:
-        return cls(**{f: getattr(job, f) for f in cls.__dataclass_fields__})
-
-    @property
-    def terminal(self) -> bool:
-        return self.status in TERMINAL
-
-    @property
-    def result_available(self) -> bool:
-        """A finished job with a stored result (``GET .../result`` answers 200)."""
-        return self.result_bytes is not None and self.terminal
-
-
-@dataclass(frozen=True)
-class Reaped:
-    """A running job whose heartbeat stopped: ``action`` is ``"retried"`` or ``"failed"``."""
-
-    id: str
-    action: str
-    reason: str
-
-
-def database_url(url: str) -> str:
-    """``url`` with the driver SQLAlchemy should use (``postgresql://`` -> psycopg 3)."""
-    for prefix in ("postgresql://", "postgres://"):
-        if url.startswith(prefix):
-            return "postgresql+psycopg://" + url[len(prefix) :]
-    return url
-
-
-def make_engine(url: str) -> Engine:
-    """An engine for ``url``; a SQLite file gets WAL, a busy timeout and ``BEGIN IMMEDIATE``.
-
-    ``BEGIN IMMEDIATE`` takes the write lock at the start of every transaction: a
-    read-then-write transaction in WAL mode could otherwise fail at once with "database is
-    locked" when another process wrote in between, instead of waiting for the lock.
-    """
-    sa_url = make_url(database_url(url))
-    if sa_url.get_backend_name() != "sqlite":
-        return create_engine(sa_url, pool_pre_ping=True, pool_size=5, max_overflow=10)
-    if sa_url.database and sa_url.database != ":memory:":
-        Path(sa_url.database).parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(
-        sa_url, connect_args={"timeout": 30.0, "check_same_thread": False}, pool_pre_ping=True
-    )
-
-    @event.listens_for(engine, "connect")
-    def _on_connect(dbapi_conn: Any, _record: Any) -> None:
-        dbapi_conn.isolation_level = None  # we emit BEGIN ourselves
-        cur = dbapi_conn.cursor()
-        cur.execute("PRAGMA busy_timeout = 30000")
-        cur.execute("PRAGMA journal_mode = WAL")
-        cur.execute("PRAGMA synchronous = NORMAL")
-        cur.execute("PRAGMA foreign_keys = ON")
-        cur.close()
-
-    @event.listens_for(engine, "begin")
-    def _on_begin(conn: Any) -> None:
-        conn.exec_driver_sql("BEGIN IMMEDIATE")
-
-    return engine
-
-
-class JobStore:
-    """The job table: every read and every state change of a job."""
+class JobStore(TaskMethods):
+    """The job table (and the child tasks, :class:`~.tasks.TaskMethods`): every read and
+    every state change of a job."""
 
     def __init__(self, url: str) -> None:
         self.url = url
@@ -345,6 +196,9 @@ class JobStore:
                 .where(Job.id == job_id, Job.status == RUNNING)
                 .values(cancel_requested=True, updated_at=now, message="cancelling")
             )
+            # a job waiting for its tasks: the queued ones are cancelled at once, and the job
+            # ends when none runs (a running task sees the cancel at its next heartbeat)
+            self._settle(s, job_id)
             job = s.get(Job, job_id)
             return JobView.of(job) if job is not None else None
 
@@ -492,7 +346,12 @@ class JobStore:
                     Job.max_attempts,
                     Job.cancel_requested,
                     Job.heartbeat_at,
-                ).where(Job.status == RUNNING, Job.heartbeat_at < cutoff)
+                ).where(
+                    Job.status == RUNNING,
+                    Job.heartbeat_at < cutoff,
+                    # a job waiting for its tasks has no attempt: its tasks are reaped instead
+                    Job.run_token.is_not(None),
+                )
             ).all()
             for jid, token, worker, attempts, max_attempts, cancel, hb in rows:
                 now = utcnow()
@@ -560,30 +419,3 @@ class JobStore:
         else:
             hist.append({"event": what, "at": _iso(utcnow())})
         job.history = hist
-
-
-def iso(t: datetime | None) -> str | None:
-    """A stored (naive UTC) time as ISO 8601 with ``Z``."""
-    return None if t is None else _iso(t)
-
-
-__all__ = [
-    "CANCELLED",
-    "FAILED",
-    "KINDS",
-    "QUEUED",
-    "RUNNING",
-    "STATUSES",
-    "SUCCEEDED",
-    "TERMINAL",
-    "Job",
-    "JobResult",
-    "JobStore",
-    "JobView",
-    "Reaped",
-    "SQLAlchemyError",
-    "database_url",
-    "iso",
-    "make_engine",
-    "utcnow",
-]
