@@ -24,6 +24,8 @@ SERIES_UNITS: dict[str, str] = {
     "kinetic_energy": "J",
     "strain_energy": "J",
     "energy_dissipated": "J",
+    "energy_balance": "1",
+    "momentum_balance": "1",
     "taut_fraction": "1",
     "corner_radius": "m",
     "hub_angle": "rad",
@@ -58,7 +60,9 @@ class FEResult(Result):
         cancellation they hold the samples computed so far.
     summary : dict
         ``t_deployed``, ``omega_hub_min``, ``torque_peak``, ``power_hub_peak``,
-        ``energy_hub``, flags and run statistics.
+        ``energy_hub``, flags, run statistics, and the numerical error:
+        ``energy_balance_max``, ``momentum_balance_max`` (largest |value| of the series
+        ``energy_balance``, ``momentum_balance``) with their scales (docs/fe.md).
     warnings : list of str
     snapshots : Snapshots
     elements : (E, 2) int array
