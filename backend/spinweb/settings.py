@@ -48,12 +48,8 @@ from typing import Annotated, Any
 from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from .core.dispersion.study import MAX_MEMBERS as MAX_DISPERSION_MEMBERS
 from .schemas.common import MAX_SAMPLES, MAX_T_END
-
-try:
-    from spinweb.core.dispersion import MAX_MEMBERS as MAX_DISPERSION_MEMBERS
-except ImportError:  # pragma: no cover
-    MAX_DISPERSION_MEMBERS = 100_000
 
 
 class Settings(BaseSettings):

@@ -131,7 +131,12 @@ def test_fe_taut_fraction_defaults_to_the_runs_deployed_flag_and_can_be_turned_o
     st = Study.from_dict({"model": "fe", "base": small(), "dispersed": DISPERSED})
     assert st.criteria.taut_fraction == 0.9 and st.members == 16
     st = Study.from_dict(
-        {"model": "fe", "base": small(), "dispersed": DISPERSED, "criteria": {"taut_fraction": None}}
+        {
+            "model": "fe",
+            "base": small(),
+            "dispersed": DISPERSED,
+            "criteria": {"taut_fraction": None},
+        }
     )
     assert st.criteria.taut_fraction is None
 

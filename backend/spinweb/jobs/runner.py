@@ -33,6 +33,7 @@ import os
 import socket
 import threading
 import time
+from typing import Any
 
 from huey import Huey
 
@@ -166,7 +167,7 @@ class Runner:
             daemon=True,
         )
         beat.start()
-        records: list[object] | None = None
+        records: list[Any] | None = None
         error: str | None = None
         try:
             try:
@@ -242,14 +243,23 @@ class Runner:
                         log.exception("enqueueing the tasks of job %s failed", job.id)
                         break
             return None
+        members = sum(t.members for t in tasks)
         unfinished = [t.id for t in tasks if t.status != SUCCEEDED]
-        if unfinished:  # never queued so; a record changed by hand
-            return Outcome(FAILED, "failed", f"tasks not done at the aggregate: {unfinished[:5]}")
-        run.report(1.0, f"aggregating {sum(t.members for t in tasks)} members")
-        return outcome_of(aggregate_job(job.kind, job.params, self.store.task_results(job.id)))
+        if not unfinished:
+            run.report(1.0, f"aggregating {members} members")
+            records = self.store.task_results(job.id)
+            return outcome_of(aggregate_job(job.kind, job.params, records))
+        if job.cancel_requested and all(t.status in (SUCCEEDED, CANCELLED) for t in tasks):
+            # cancelled: the result of the members that ran (the progress stays theirs)
+            done = sum(t.members for t in tasks if t.status == SUCCEEDED)
+            run.report(done / members if members else 1.0, "aggregating the members that ran")
+            records = self.store.task_results(job.id, cancelled=True)
+            return outcome_of(aggregate_job(job.kind, job.params, records, cancelled=True))
+        # never queued so; a record changed by hand
+        return Outcome(FAILED, "failed", f"tasks not done at the aggregate: {unfinished[:5]}")
 
     def _conclude_task(
-        self, run: Attempt, records: list[object] | None, error: str | None
+        self, run: Attempt, records: list[Any] | None, error: str | None
     ) -> str | None:
         assert run.task is not None
         tid, token = run.task.id, run.token
@@ -259,7 +269,7 @@ class Runner:
         result = None
         if error is not None:
             status = FAILED
-        elif records is not None:
+        elif records is not None and len(records) == run.task.members:
             status, result = SUCCEEDED, dumps_str(records)
         elif run.reason == "shutdown":
             if self.store.release_task(tid, token):
@@ -272,8 +282,8 @@ class Runner:
                 f"the task ran longer than the wall-time limit of "
                 f"{self.settings.job_time_limit:g} s per attempt (SPINWEB_JOB_TIME_LIMIT)"
             )
-        else:
-            status = CANCELLED
+        else:  # cancelled: the members it finished count in the job's cancelled result
+            status, result = CANCELLED, dumps_str(records or [])
         wait_until = time.monotonic() + max(10.0, 2.0 * self.settings.heartbeat_timeout)
         delay = 0.5
         while True:

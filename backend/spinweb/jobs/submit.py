@@ -38,3 +38,16 @@ def submit(
     except Exception:
         log.exception("enqueueing job %s failed; the sweep will enqueue it", job.id)
     return job
+
+
+def cancel(store: JobStore, huey: Huey, job_id: str) -> JobView | None:
+    """Ask job ``job_id`` to stop (:meth:`JobStore.request_cancel`). A fanned-out job whose
+    tasks all stopped at once is queued for the result of the members that ran: enqueued
+    here (a lost message is enqueued again by the sweep)."""
+    job = store.request_cancel(job_id)
+    if job is not None and job.status == "queued":
+        try:
+            enqueue(huey, job.id)
+        except Exception:
+            log.exception("enqueueing job %s failed; the sweep will enqueue it", job.id)
+    return job

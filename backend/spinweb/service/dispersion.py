@@ -162,16 +162,18 @@ def run_chunk(
     stop: int,
     worker: str,
     cancel: Callable[[], bool] | None = None,
-) -> list[dict[str, Any]] | None:
+) -> list[dict[str, Any]]:
     """Members ``start .. stop - 1`` run and judged here, each recording ``worker``: their
-    records (JSON-ready, exact through JSON), or None when ``cancel()`` stopped the chunk."""
+    records (JSON-ready, exact through JSON); fewer when ``cancel()`` stopped the chunk (the
+    members that ran to their end, in order)."""
     st = cached_study(req)
     members = evaluate_members(st, range(start, stop), cancel=cancel, worker=worker)
-    if len(members) < stop - start:
-        return None
     return [m.to_dict() for m in members]
 
 
-def aggregate_members(req: DispersionRequest, records: Iterable[Any]) -> DispersionResult:
-    """The result from every member's record, each exactly once (any order)."""
-    return aggregate(cached_study(req), list(records))
+def aggregate_members(
+    req: DispersionRequest, records: Iterable[Any], cancelled: bool = False
+) -> DispersionResult:
+    """The result from every member's record, each exactly once (any order); with
+    ``cancelled``, of the members that ran before a cancel (status ``cancelled``)."""
+    return aggregate(cached_study(req), list(records), cancelled=cancelled)

@@ -53,11 +53,12 @@ class JobLimits:
 @dataclass(frozen=True)
 class FanOut:
     """How a kind runs as tasks: its chunks ``(start, stop)`` (given the analytical chunk
-    size), one chunk's records (None: cancelled), the result from every chunk's records."""
+    size), one chunk's records (fewer than its members: cancelled), the result from every
+    chunk's records (``cancelled``: of the members that ran before a cancel)."""
 
     plan: Callable[[Any, int], list[tuple[int, int]]]
-    run_chunk: Callable[[Any, int, int, str, Callable[[], bool]], list[Any] | None]
-    aggregate: Callable[[Any, Iterable[Any]], Result]
+    run_chunk: Callable[[Any, int, int, str, Callable[[], bool]], list[Any]]
+    aggregate: Callable[[Any, Iterable[Any], bool], Result]
 
 
 @dataclass(frozen=True)
@@ -174,13 +175,17 @@ def run_task(
     stop: int,
     worker: str,
     cancel: Callable[[], bool],
-) -> list[Any] | None:
-    """One chunk of a stored job of a fan-out kind: its records, or None if cancelled."""
+) -> list[Any]:
+    """One chunk of a stored job of a fan-out kind: the records of its members that ran
+    (all of them unless ``cancel()`` stopped it)."""
     fan, req = _fanout(kind, params)
     return fan.run_chunk(req, start, stop, worker, cancel)
 
 
-def aggregate_job(kind: str, params: dict[str, Any], records: Iterable[Any]) -> Result:
-    """The result of a stored job of a fan-out kind from every chunk's records."""
+def aggregate_job(
+    kind: str, params: dict[str, Any], records: Iterable[Any], cancelled: bool = False
+) -> Result:
+    """The result of a stored job of a fan-out kind from every chunk's records (with
+    ``cancelled``: of the members that ran before a cancel, status ``cancelled``)."""
     fan, req = _fanout(kind, params)
-    return fan.aggregate(req, records)
+    return fan.aggregate(req, records, cancelled)

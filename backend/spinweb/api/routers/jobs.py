@@ -19,7 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from spinweb.jobs.backend import JobsBackend, open_backend
 from spinweb.jobs.db import JobView, SQLAlchemyError
-from spinweb.jobs.submit import submit
+from spinweb.jobs.submit import cancel, submit
 from spinweb.schemas.dispersion import DISPERSION_JOB_EXAMPLE
 from spinweb.schemas.errors import RequestInvalid, error
 from spinweb.schemas.jobs import (
@@ -265,10 +265,11 @@ def get_result(
 )
 def cancel_job(job_id: str, jobs: JobsDep) -> JobCreated:
     """A queued job is cancelled at once and never starts; a running one stops within a few
-    seconds (its worker polls the flag) and ends `cancelled`."""
+    seconds (its worker polls the flag) and ends `cancelled`. A dispersion job's remaining
+    members stop; its result is the aggregate of the members that ran (status cancelled)."""
     _get(jobs, job_id)
     with _database():
-        job = jobs.store.request_cancel(job_id)
+        job = cancel(jobs.store, jobs.huey, job_id)
     assert job is not None
     if job.status in ("succeeded", "failed"):
         raise HTTPException(

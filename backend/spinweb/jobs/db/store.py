@@ -25,7 +25,7 @@ from contextlib import contextmanager
 from datetime import timedelta
 from typing import Any
 
-from sqlalchemy import func, select, update
+from sqlalchemy import ColumnElement, exists, func, or_, select, update
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -40,6 +40,7 @@ from .tables import (
     Base,
     Job,
     JobResult,
+    JobTask,
     JobView,
     Reaped,
     make_engine,
@@ -177,12 +178,16 @@ class JobStore(TaskMethods):
 
     def request_cancel(self, job_id: str) -> JobView | None:
         """Cancel: a queued job is cancelled at once (it never starts); a running one gets
-        the flag that its worker polls. A finished job is left as it is."""
+        the flag that its worker polls. A finished job is left as it is, and so is a job
+        queued for the aggregate of its tasks (every member has run: it ends as it would).
+        A job whose tasks all stopped now is queued for the result of the members that ran:
+        the answer is ``queued``, and the caller enqueues it (:func:`~spinweb.jobs.submit.
+        cancel`)."""
         now = utcnow()
         with self.session() as s:
             s.execute(
                 update(Job)
-                .where(Job.id == job_id, Job.status == QUEUED)
+                .where(Job.id == job_id, Job.status == QUEUED, ~_has_tasks())
                 .values(
                     status=CANCELLED,
                     cancel_requested=True,
@@ -221,7 +226,12 @@ class JobStore(TaskMethods):
         with self.session() as s:
             n = s.execute(
                 update(Job)
-                .where(Job.id == job_id, Job.status == QUEUED, Job.cancel_requested.is_(False))
+                .where(
+                    Job.id == job_id,
+                    Job.status == QUEUED,
+                    # a fanned-out job queued for its aggregate runs it after a cancel too
+                    or_(Job.cancel_requested.is_(False), _has_tasks()),
+                )
                 .values(
                     status=RUNNING,
                     run_token=token,
@@ -333,7 +343,8 @@ class JobStore(TaskMethods):
 
     def reap(self, timeout: float) -> list[Reaped]:
         """Running jobs without a heartbeat for ``timeout`` s: back to the queue while
-        attempts are left (or cancelled, if a cancel was asked for), else failed."""
+        attempts are left (or cancelled, if a cancel was asked for: but the aggregate of a
+        fanned-out job is retried, it is the result of the members that ran), else failed."""
         cutoff = utcnow() - timedelta(seconds=timeout)
         out: list[Reaped] = []
         with self.session() as s:
@@ -344,7 +355,7 @@ class JobStore(TaskMethods):
                     Job.worker,
                     Job.attempts,
                     Job.max_attempts,
-                    Job.cancel_requested,
+                    Job.cancel_requested & ~_has_tasks(),
                     Job.heartbeat_at,
                 ).where(
                     Job.status == RUNNING,
@@ -419,3 +430,8 @@ class JobStore(TaskMethods):
         else:
             hist.append({"event": what, "at": _iso(utcnow())})
         job.history = hist
+
+
+def _has_tasks() -> ColumnElement[bool]:
+    """The job of the row has child tasks (it has fanned out)."""
+    return exists().where(JobTask.job_id == Job.id)

@@ -13,11 +13,14 @@ that waits on a worker for its children. Its life:
 3. every change of a task's state **settles** the job in the same transaction, with the job's
    row locked first (so two tasks ending at once on PostgreSQL still see each other): the
    job's progress is its members done over its members; a failed task fails the job and
-   cancels the queued ones; a cancel requested on the job cancels the queued tasks at once
-   and ends the job once none runs; and the task end that completes the set puts the job
-   back to ``queued`` -- exactly once, since only one transaction can see the set complete
-   while the job is still waiting -- so that an ordinary attempt computes the aggregate from
-   every chunk's stored members (and is retried by the reaper like any attempt).
+   cancels the queued ones; a cancel requested on the job cancels the queued tasks at once,
+   and the running ones stop at their next heartbeat, each storing the members it finished;
+   and the task end that completes the set (every task succeeded, or, after a cancel, none
+   running any more) puts the job back to ``queued`` -- exactly once, since only one
+   transaction can see the set complete while the job is still waiting -- so that an
+   ordinary attempt computes the aggregate from every chunk's stored members (after a
+   cancel: a result with status ``cancelled`` over the members that ran), and is retried by
+   the reaper like any attempt.
 
 A job waiting for its tasks is ``running`` with ``run_token`` null: the job reaper leaves it
 alone (its tasks are reaped one by one), the job sweep never sees it (it is not queued).
@@ -117,12 +120,14 @@ class TaskMethods:
             q = select(JobTask).where(JobTask.job_id == job_id).order_by(JobTask.chunk)
             return [TaskView.of(t) for t in s.scalars(q)]
 
-    def task_results(self, job_id: str) -> Iterator[Any]:
-        """The stored member records of every succeeded chunk of ``job_id``, by chunk."""
+    def task_results(self, job_id: str, *, cancelled: bool = False) -> Iterator[Any]:
+        """The stored member records of every succeeded chunk of ``job_id``, by chunk (and,
+        with ``cancelled``, those that the cancelled chunks had finished)."""
+        statuses = [SUCCEEDED, CANCELLED] if cancelled else [SUCCEEDED]
         with self.session() as s:
             texts = s.scalars(
                 select(JobTask.result)
-                .where(JobTask.job_id == job_id, JobTask.status == SUCCEEDED)
+                .where(JobTask.job_id == job_id, JobTask.status.in_(statuses))
                 .order_by(JobTask.chunk)
             ).all()
         for text in texts:
@@ -198,8 +203,9 @@ class TaskMethods:
         error: str | None = None,
     ) -> tuple[bool, str | None]:
         """End the attempt ``token`` of task ``tid`` with ``status`` (succeeded with its
-        members' ``result`` JSON, cancelled, or failed with ``error``) and settle its job in
-        the same transaction; (ours, what the job needs next: :data:`AGGREGATE` or None)."""
+        members' ``result`` JSON, cancelled with those it finished, or failed with
+        ``error``) and settle its job in the same transaction; (ours, what the job needs
+        next: :data:`AGGREGATE` or None)."""
         assert status in (SUCCEEDED, CANCELLED, FAILED)
         now = utcnow()
         with self.session() as s:
@@ -213,7 +219,7 @@ class TaskMethods:
                 .values(
                     status=status,
                     run_token=None,
-                    result=result if status == SUCCEEDED else None,
+                    result=result if status != FAILED else None,
                     error=error,
                     finished_at=now,
                     heartbeat_at=now,
@@ -367,10 +373,13 @@ class TaskMethods:
             if tasks.get(RUNNING):
                 job.message = f"cancelling: {tasks[RUNNING]} running tasks stop"
                 return None
-            job.status, job.finished_at = CANCELLED, now
-            job.message = f"cancelled: {done} of {members} members had run"
-            self._note(s, job_id, CANCELLED)
-            return CANCELLED
+            job.status, job.enqueued_at = QUEUED, now
+            job.message = (
+                f"cancelled with {done} of {members} members in finished tasks: queued for "
+                "the result of the members that ran"
+            )
+            self._note(s, job_id, "cancelled: queued for the result of the members that ran")
+            return AGGREGATE
         if tasks.get(SUCCEEDED, 0) == total:
             job.status, job.enqueued_at = QUEUED, now
             job.message = f"all {members} members done: queued for the aggregate"
