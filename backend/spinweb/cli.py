@@ -8,6 +8,7 @@
     spinweb sizing REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb mission REQ.json [-o OUT.json] [--csv OUT.csv]
     spinweb fe REQ.json [-o OUT.json] [--csv OUT.csv] [--estimate]
+    spinweb dispersion REQ.json [-o OUT.json] [--csv MEMBERS.csv] [--workers N]
     spinweb serve [--host 127.0.0.1] [--port 8000] [--workers N]
     spinweb worker [--threads 1]
     spinweb --version
@@ -267,6 +268,58 @@ def _fe_ensemble(args: argparse.Namespace, req: Any) -> int:
     return _failed("the ensemble", result)
 
 
+def _cmd_dispersion(args: argparse.Namespace) -> int:
+    """``spinweb dispersion``: a dispersion study in this process with a progress bar (the
+    same members and aggregate as a ``dispersion`` job on the queue); Ctrl-C stops it."""
+    from pydantic import TypeAdapter
+
+    from spinweb import service
+    from spinweb.schemas import parse
+    from spinweb.schemas.dispersion import DispersionRequest
+    from spinweb.settings import get_settings
+
+    data = _read_json(args.request)
+    if isinstance(data, dict) and "params" in data and data.get("kind") == "dispersion":
+        data = data["params"]  # a whole job body
+    settings = get_settings()
+    limits = {
+        "max_members": settings.max_dispersion_members,
+        "max_t_end": settings.max_t_end,
+        "max_samples": settings.max_samples,
+    }
+    with _reported():
+        req = parse(TypeAdapter(DispersionRequest), data)
+        study = service.dispersion_study(req, **limits)  # bad input before the progress bar
+
+    def go(progress: Any, cancel: Any) -> Any:
+        def members(done: int, total: int) -> None:
+            progress(done / total if total else 1.0, f"{done}/{total} members")
+
+        return service.dispersion(
+            req, workers=args.workers, progress=members, cancel=cancel, **limits
+        )
+
+    label = f"dispersion {study.model} {study.members} members"
+    with _reported():
+        result = _run_with_bar(label, go)
+    _write_result(args, result, indent=True)
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    p = result.probability
+    lo, hi = p["interval"]
+    failed = ", ".join(f"{k} {v}" for k, v in result.failures.items() if v) or "none"
+    files = [f for f in (args.output, args.csv) if f and f != "-"]
+    where = f"; wrote {', '.join(files)}" if files else ""
+    estimate = "-" if p["estimate"] is None else f"{p['estimate']:.4g}"
+    print(
+        f"dispersion: P = {estimate} ({100 * p['confidence']:g} % interval {lo:.4g} to "
+        f"{hi:.4g}), {p['successes']} of {p['members']} members succeeded; failed: "
+        f"{failed}{where}",
+        file=sys.stderr,
+    )
+    return _failed("the study", result)
+
+
 class _Stopped(Exception):
     """SIGTERM reached ``spinweb serve`` (after uvicorn's graceful shutdown)."""
 
@@ -426,6 +479,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--workers", type=int, default=None, help="ensemble members at once (default: cores)"
     )
+
+    p = _request_command(
+        sub,
+        "dispersion",
+        _cmd_dispersion,
+        "a dispersion study: the probability that a deployment succeeds",
+        "Run the dispersion study of REQ (a dispersion job's params, or the whole job body) in "
+        "this process: every member drawn, run and judged, then the aggregate (the success "
+        "probability with its interval, percentiles, sensitivities) to -o, the members to "
+        "--csv. A one-line summary goes to stderr.",
+        csv="also write one row per member (drawn inputs, outcome, figures) as CSV",
+    )
+    p.add_argument("--workers", type=int, default=None, help="threads (default: cores)")
 
     p = sub.add_parser(
         "serve",

@@ -272,12 +272,18 @@ def test_one_or_two_workers_and_a_sigkill_give_the_one_process_aggregate(cluster
     loses no member and double-counts none (its chunk runs again on the other); on one
     worker the result is the same again."""
     api = cluster.api
-    params = study(6000)  # 12 tasks of 500 members, ~1-2 s each
+    params = study(8000)  # 16 tasks of 500 members, ~2-3 s each
     ref = one_process(params)
     jid = api.submit("dispersion", params)
-    wait_for(lambda: 0 < api.job(jid)["progress"] < 0.7, 120, 0.05, "some members done")
-    running = [t for t in _tasks(cluster, jid) if t.status == "running"]
-    assert running, "a chunk runs"
+    running = []
+
+    def both_ran_one_and_one_runs() -> bool:
+        tasks = _tasks(cluster, jid)
+        done = {t.worker for t in tasks if t.status == "succeeded"}
+        running[:] = [t for t in tasks if t.status == "running" and t.worker in done]
+        return len(done) == 2 and bool(running) and api.job(jid)["progress"] < 0.7
+
+    wait_for(both_ran_one_and_one_runs, 120, 0.1, "a chunk done on each worker, one running")
     victim = worker_pid({"worker": running[0].worker})
     os.kill(victim, signal.SIGKILL)
     cluster.worker(victim).wait(10)
@@ -285,13 +291,13 @@ def test_one_or_two_workers_and_a_sigkill_give_the_one_process_aggregate(cluster
     assert job["status"] == "succeeded", job
     res = api.http.get(f"/api/v1/jobs/{jid}/result").json()
     same_aggregate(res, ref)
-    assert res["members_run"] == 6000 and sum(res["workers"].values()) == 6000
+    assert res["members_run"] == 8000 and sum(res["workers"].values()) == 8000
     assert len(res["workers"]) == 2  # both workers ran members
     tasks = _tasks(cluster, jid)
     lost = next(t for t in tasks if t.id == running[0].id)
     assert lost.attempts == 2 and worker_pid({"worker": lost.worker}) != victim
     rows = csv_members(api.http.get(f"/api/v1/jobs/{jid}/result?format=csv").text)
-    assert sorted(int(r["member"]) for r in rows) == list(range(6000))
+    assert sorted(int(r["member"]) for r in rows) == list(range(8000))
     assert str(victim) not in {r["worker"].rsplit(":", 1)[1] for r in rows[lost.start : lost.stop]}
 
     # one worker: the other stops gracefully first
@@ -342,3 +348,36 @@ def test_a_cancel_before_any_member_ran_gives_a_cancelled_result_of_none(local):
     res = loc.client.get(f"/api/v1/jobs/{jid}/result").json()
     assert res["status"] == "cancelled" and res["members_run"] == 0
     assert res["probability"]["members"] == 0 and res["probability"]["estimate"] is None
+
+
+def test_the_shortest_request_through_rest_is_the_clis_study(local):
+    """The shortest body (the shortest simulate body and one dispersed input) as a job:
+    1000 members in 2 tasks of 500, the same aggregate as ``spinweb dispersion``'s."""
+    r = local.client.post("/api/v1/jobs", json={"kind": "dispersion", "params": SHORTEST})
+    assert r.status_code == 202, r.text
+    jid = r.json()["id"]
+    assert local.runner.run(jid) is None
+    tasks = local.store.tasks(jid)
+    assert [(t.start, t.stop) for t in tasks] == [(0, 500), (500, 1000)]
+    for t in tasks:
+        assert local.runner.run_task(t.id) == "succeeded"
+    assert local.runner.run(jid) == "succeeded"
+    res = local.client.get(f"/api/v1/jobs/{jid}/result").json()
+    same_aggregate(res, one_process(SHORTEST))
+    p = res["probability"]
+    assert p["members"] == 1000 and p["interval"][0] < 88.5 / 380 < p["interval"][1]
+
+
+SHORTEST = {
+    "base": {
+        "system": {"hub_mass": 100, "hub_radius": 6.3, "web_side": 100, "web_mass": 122,
+                   "corner_mass": 1},
+        "control": {"law": "droop", "torque_max": 126, "omega_max": 0.3141592653589793},
+        "simulation": {"t_end": 300},
+    },
+    "dispersed": [
+        {"path": "control.torque_max", "distribution": "uniform", "lower": 120, "upper": 500}
+    ],
+}  # fmt: skip
+"""The shortest study (tests/cli/test_cli_dispersion.py): the hub keeps spinning above about
+411.5 N m (the sizing search's torque for this system), 23 % of the uniform draws."""

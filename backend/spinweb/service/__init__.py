@@ -26,6 +26,7 @@ a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 from .analytical import simulate
 from .design import budgets, flywheel
 from .dispersion import dispersion
+from .dispersion import study as dispersion_study
 from .encode import dumps, dumps_str
 from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble, fe_params
 from .jobs import JobRun, check_job, run_job
@@ -36,6 +37,7 @@ __all__ = [
     "budgets",
     "check_job",
     "dispersion",
+    "dispersion_study",
     "dumps",
     "dumps_str",
     "estimate_fe",
