@@ -5,8 +5,9 @@ import * as analytical from './analytical.js';
 import * as budgets from './budgets.js';
 import * as sizing from './sizing.js';
 import * as fe from './fe.js';
+import * as dispersion from './dispersion.js';
 
-const PANELS = { analytical, budgets, sizing, fe };
+const PANELS = { analytical, budgets, sizing, fe, dispersion };
 const panels = {};
 let current = null;
 
