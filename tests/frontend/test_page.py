@@ -64,8 +64,9 @@ def test_keyboard_tabs(page):
     page.wait_for_selector("#tab-budgets[aria-selected=true]")
     assert page.evaluate("document.activeElement.id") == "tab-budgets"
     page.keyboard.press("End")
-    page.wait_for_selector("#panel-fe:not([hidden])")
-    assert "tab=fe" in page.url
+    last = page.evaluate("[...document.querySelectorAll('[role=tab]')].pop().dataset.tab")
+    page.wait_for_selector(f"#panel-{last}:not([hidden])")
+    assert f"tab={last}" in page.url
 
 
 def test_analytical_default_run_and_overlay(page):
