@@ -96,7 +96,7 @@ class DispersionResult(Result):
             out[key] = out.get(key, 0) + 1
         return out
 
-    def to_dict(self, members: bool = False) -> dict[str, Any]:  # type: ignore[override]
+    def to_dict(self, members: bool = False) -> dict[str, Any]:
         """JSON-ready dict of the aggregate; ``members=True`` adds the member list."""
         out: dict[str, Any] = jsonable(self.to_data())
         if members:

@@ -170,7 +170,9 @@ class Study:
             hard,
             f"must be between 1 and {hard} ({name})",
         )
-        seed = _integer("seed", data.get("seed", DEFAULT_SEED), LIMITS["seed"].ge or 0, MAX_SEED)
+        seed = _integer(
+            "seed", data.get("seed", DEFAULT_SEED), int(LIMITS["seed"].ge or 0), MAX_SEED
+        )
         method = data.get("sampling", DEFAULT_SAMPLING)
         if method not in S.METHODS:
             raise InvalidInput("sampling", f"must be one of {', '.join(S.METHODS)}")
