@@ -32,8 +32,10 @@ def test_openapi_documents_every_job_body_and_the_fe_fields(client):
     assert "[m]" in fe["mesh_width"]["description"]
     body_schema = spec["paths"]["/api/v1/jobs"]["post"]["requestBody"]["content"]
     refs = str(body_schema["application/json"]["schema"])
-    assert all(m in str(schemas) for m in ("FEJob", "FEEnsembleJob", "SizingJob")), refs
-    assert set(JOB_KINDS) == {"fe", "fe_ensemble", "sizing"}
+    assert all(
+        m in str(schemas) for m in ("FEJob", "FEEnsembleJob", "SizingJob", "DispersionJob")
+    ), refs
+    assert set(JOB_KINDS) == {"fe", "fe_ensemble", "sizing", "dispersion"}
 
 
 def test_fe_defaults_are_the_cores_and_null_friction_is_sticking():

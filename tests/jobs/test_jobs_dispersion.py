@@ -9,6 +9,7 @@ topology without containers (PostgreSQL, Redis, two ``spinweb worker`` processes
 from __future__ import annotations
 
 import copy
+import json
 import os
 import random
 import signal
@@ -381,3 +382,35 @@ SHORTEST = {
 }  # fmt: skip
 """The shortest study (tests/cli/test_cli_dispersion.py): the hub keeps spinning above about
 411.5 N m (the sizing search's torque for this system), 23 % of the uniform draws."""
+
+
+@pytest.mark.parametrize(
+    ("change", "loc", "text"),
+    [
+        # a field path the base request has not
+        ({"dispersed": [{"path": "control.no_such", "distribution": "uniform", "lower": 1,
+                         "upper": 2}]}, ["dispersed", 0, "path"], "control.no_such"),
+        # an unbounded normal on a field that must be >= 0
+        ({"dispersed": [{"path": "control.torque_max", "distribution": "normal", "std": 6}]},
+         ["dispersed", 0, "distribution"], "unbounded below"),
+        # a uniform reaching below the field's limit (the hub mass must be > 0)
+        ({"dispersed": [{"path": "system.hub_mass", "distribution": "uniform", "lower": -1,
+                         "upper": 2}]}, ["dispersed", 0, "lower"], "hub_mass"),
+        # a non-finite parameter (JSON has no infinity: a number too large for a double)
+        ({"dispersed": [{"path": "control.torque_max", "distribution": "truncated_normal",
+                         "std": "1e999", "lower": 0}]}, ["dispersed", 0, "std"], "finite"),
+        ({"members": 0}, ["members"], "greater than or equal to 1"),
+        ({"members": 100_001}, ["members"], "less than or equal to 100000"),
+        ({"sampling": "grid"}, ["sampling"], "'mc'"),
+    ],
+)  # fmt: skip
+def test_bad_studies_are_422_naming_the_field(local, change, loc, text):
+    params = {**SHORTEST, **change}
+    body = json.dumps({"kind": "dispersion", "params": params}).replace('"1e999"', "1e999")
+    r = local.client.post(
+        "/api/v1/jobs", content=body, headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 422, r.text
+    errs = r.json()["detail"]
+    assert any(e["loc"][2:] == loc and text in e["msg"] for e in errs), errs
+    assert local.store.count() == 0  # nothing queued

@@ -148,7 +148,7 @@ ROWS: list[Row] = [
     Row("huge body", "body of 2 MiB + 1 byte (`SPINWEB_MAX_BODY_BYTES`)", "/api/v1/budgets",
         413, "request body larger than the limit of 2097152 bytes (SPINWEB_MAX_BODY_BYTES); send less, or run large grids as jobs", raw=json.dumps(BUDGET_EXAMPLE).encode().ljust(2 * 1024 * 1024 + 1)),
     # --- jobs ---
-    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input tag 'xyz' found using 'kind' does not match any of the expected tags: 'fe', 'fe_ensemble', 'sizing'", ["body", "kind"],
+    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input tag 'xyz' found using 'kind' does not match any of the expected tags: 'fe', 'fe_ensemble', 'sizing', 'dispersion'", ["body", "kind"],
         json_body={"kind": "xyz", "params": {}}),
     Row("jobs", "fe_ensemble with `members = 0`", JOBS, 422, "Input should be greater than or equal to 1",
         ["body", "params", "members"],
