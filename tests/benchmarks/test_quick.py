@@ -18,6 +18,10 @@ HERE = Path(__file__).resolve().parent
         ("bench_sizing.py", "| what | wall time |"),
         ("bench_optimal.py", "| what | wall time |"),
         ("bench_http.py", "| what | this tree |"),  # a uvicorn process, about 15 s
+        # a worker process, a SQLite queue, 400 members and 2 short FE members: about 1 min
+        pytest.param(
+            "bench_dispersion.py", "| what | wall time | members/s |", marks=pytest.mark.slow
+        ),
     ],
 )
 def test_quick_mode_runs(script, header):
