@@ -414,3 +414,22 @@ def test_bad_studies_are_422_naming_the_field(local, change, loc, text):
     errs = r.json()["detail"]
     assert any(e["loc"][2:] == loc and text in e["msg"] for e in errs), errs
     assert local.store.count() == 0  # nothing queued
+
+
+@pytest.mark.slow
+def test_two_embedded_workers_give_the_one_process_aggregate(tmp_path, warm_kernels):
+    """The embedded default (``spinweb serve``: a SQLite job database and queue, 2 local
+    worker processes): the same members and aggregate as in one process."""
+    from test_jobs_embedded import Serve
+
+    srv = Serve(tmp_path, 2)
+    try:
+        params = study(3000)  # 6 tasks of 500 members
+        jid = srv.api.submit("dispersion", params)
+        job = srv.api.wait(jid, 180)
+        assert job["status"] == "succeeded", job
+        res = srv.api.http.get(f"/api/v1/jobs/{jid}/result").json()
+        same_aggregate(res, one_process(params))
+        assert res["members_run"] == 3000 and sum(res["workers"].values()) == 3000
+    finally:
+        srv.close()
