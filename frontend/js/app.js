@@ -6,8 +6,9 @@ import * as budgets from './budgets.js';
 import * as sizing from './sizing.js';
 import * as fe from './fe.js';
 import * as optimal from './optimal.js';
+import * as dispersion from './dispersion.js';
 
-const PANELS = { analytical, budgets, sizing, optimal, fe };
+const PANELS = { analytical, budgets, sizing, optimal, fe, dispersion };
 const panels = {};
 let current = null;
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidInput, finite, positive
-from .limits import CONTROL_LIMITS
+from .limits import CONTROL_LIMITS, Limit
 
 LAWS = ("none", "droop", "spin_up", "scheduled", "table")
 TABLE_VARIABLES = ("time", "arm_length")
@@ -54,6 +54,17 @@ C_TABLE_VARIABLE = 7  # table law: TABLE_TIME or TABLE_ARM_LENGTH
 C_TABLE_COUNT = 8  # table law: number of knots K
 C_SIZE = 9  # the header; a table law's 2 K values follow it (C_TABLE)
 C_TABLE = C_SIZE  # C[C_TABLE : C_TABLE + K] the knots, C[C_TABLE + K : C_TABLE + 2 K] the torques
+
+LIMITS: dict[str, dict[str, Limit]] = {
+    "none": {},
+    "droop": {"torque_max": Limit(ge=0.0), "omega_max": Limit(gt=0.0), "off_time": Limit(ge=0.0)},
+    "spin_up": {"omega_max": Limit(ge=0.0), "ramp_time": Limit(gt=0.0)},
+    "scheduled": {"torque": Limit(), "until_fraction": Limit(gt=0.0, le=1.0)},
+}
+"""The rule each number of a law must keep, by law: what a dispersion study holds its
+distributions to. The physical range of each input (upper bounds included) is
+:data:`~spinweb.core.limits.CONTROL_LIMITS`, which :class:`Control` checks on every run, a
+dispersion member's too (the table law's lists are checked in :meth:`Control._check_table`)."""
 
 
 @dataclass(frozen=True)

@@ -19,13 +19,27 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .errors import InvalidInput
-from .limits import SYSTEM_LIMITS
+from .limits import SYSTEM_LIMITS, Limit
 
 ARM_MODELS = ("paper", "lagrange")
 DEFAULT_ARM_MODEL = "lagrange"
 """The arm model of a system that names none: the momentum-conserving one that the FE model
 follows (docs/analytical.md, "The two arm models"; docs/fe.md). ``"paper"`` is the paper's
 printed Eqs. 18-28, which reproduce its figures but lose angular momentum with web mass."""
+
+LIMITS: dict[str, Limit] = {
+    "hub_mass": Limit(gt=0.0),
+    "hub_radius": Limit(gt=0.0),
+    "hub_inertia": Limit(gt=0.0),
+    "web_side": Limit(gt=0.0),
+    "web_mass": Limit(ge=0.0),
+    "corner_mass": Limit(gt=0.0),
+    "arms": Limit(ge=2, integer=True),
+    "arm_length": Limit(gt=0.0),
+}
+"""The rule each number of the system must keep: what a dispersion study holds its
+distributions to. The physical range of each (upper bounds included) is
+:data:`~spinweb.core.limits.SYSTEM_LIMITS`, which :class:`System` checks on every run."""
 
 
 @dataclass(frozen=True)

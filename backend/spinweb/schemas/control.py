@@ -95,8 +95,7 @@ class ScheduledControl(_ControlBase):
         examples=[50.0],
     )
     until_fraction: Number = Field(
-        gt=0,
-        le=1,
+        **_L["until_fraction"].bounds(),
         description="Fraction of H at which the torque stops [-], in (0, 1].",
         examples=[0.5],
     )

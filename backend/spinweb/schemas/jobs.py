@@ -5,7 +5,8 @@ shows it.
 job's ``params`` are an :class:`~spinweb.schemas.fe.FERequest`, an ``fe_ensemble`` job's an
 :class:`~spinweb.schemas.fe.FEEnsembleRequest`, a ``sizing`` job's a
 :class:`~spinweb.schemas.sizing.SizingRequest`, an ``optimize`` job's an
-:class:`~spinweb.schemas.optimal.OptimizeRequest`; OpenAPI shows every field of each, and the
+:class:`~spinweb.schemas.optimal.OptimizeRequest`, a ``dispersion`` job's a
+:data:`~spinweb.schemas.dispersion.DispersionRequest`; OpenAPI shows every field of each, and the
 worker validates the stored params again with the same model (:func:`parse_job`). A kind
 is one model here, one service function and one entry of ``spinweb.service.jobs.KINDS``.
 """
@@ -18,6 +19,7 @@ from typing import Annotated, Any, Literal, get_args
 from pydantic import ConfigDict, Field, PlainSerializer, TypeAdapter, WithJsonSchema
 
 from .common import RequestModel, ResultModel
+from .dispersion import DISPERSION_JOB_EXAMPLE, DispersionRequest
 from .errors import parse, union_tags
 from .fe import FEEnsembleRequest, FERequest
 from .optimal import OPTIMIZE_EXAMPLE, OptimizeRequest
@@ -91,7 +93,20 @@ class OptimizeJob(RequestModel):
     model_config = ConfigDict(json_schema_extra={"examples": [OPTIMIZE_JOB_EXAMPLE]})
 
 
-JOB_MODELS = (FEJob, FEEnsembleJob, SizingJob, OptimizeJob)
+class DispersionJob(RequestModel):
+    """A dispersion study: the probability that a deployment succeeds under tolerances, its
+    members fanned out over the workers (docs/dispersion.md)."""
+
+    kind: Literal["dispersion"] = Field(description="'dispersion' [-].")
+    params: DispersionRequest = Field(
+        description="The study: model, base, dispersed inputs, members, seed, sampling, "
+        "criteria, confidence (SI units)."
+    )
+
+    model_config = ConfigDict(json_schema_extra={"examples": [DISPERSION_JOB_EXAMPLE]})
+
+
+JOB_MODELS = (FEJob, FEEnsembleJob, SizingJob, OptimizeJob, DispersionJob)
 """One model per job kind; a new kind is a new model here."""
 
 JOB_KINDS: tuple[str, ...] = tuple(
@@ -102,7 +117,7 @@ JobKind = Literal[JOB_KINDS]  # type: ignore[valid-type]
 union_tags("", JOB_KINDS)
 
 JobCreate = Annotated[
-    FEJob | FEEnsembleJob | SizingJob | OptimizeJob,
+    FEJob | FEEnsembleJob | SizingJob | OptimizeJob | DispersionJob,
     Field(discriminator="kind", description="What to run: 'kind' and its 'params'."),
 ]
 """``POST /api/v1/jobs``: what to run."""
@@ -110,7 +125,7 @@ JobCreate = Annotated[
 _JOB_ADAPTER: TypeAdapter[Any] = TypeAdapter(JobCreate)
 
 
-def parse_job(data: Any) -> FEJob | FEEnsembleJob | SizingJob | OptimizeJob:
+def parse_job(data: Any) -> FEJob | FEEnsembleJob | SizingJob | OptimizeJob | DispersionJob:
     """A job body validated (errors as :class:`~spinweb.schemas.errors.RequestInvalid`)."""
     return parse(_JOB_ADAPTER, data)
 
@@ -138,12 +153,13 @@ class JobCreated(ResultModel):
 class JobEstimate(ResultModel):
     """Answer of ``POST /api/v1/jobs/estimate``: the cost of a job that was not queued."""
 
-    kind: JobKind = Field(description="fe, fe_ensemble, sizing or optimize [-].")
+    kind: JobKind = Field(description="fe, fe_ensemble, sizing, optimize or dispersion [-].")
     estimate: dict[str, Any] = Field(
         description="fe: nodes, elements, time_step [s], stable_time_step [s], steps, "
         "node_steps, element_steps, memory_bytes, wall_time_estimate [s]; fe_ensemble: the "
         "same for all members together, and members; sizing: cells; optimize: variables, "
-        "knots, max_iterations [-]."
+        "knots, max_iterations [-]; dispersion: members, model, and for FE the fe figures of "
+        "all members together."
     )
     max_fe_node_steps: float | None = Field(
         description="The server's limit SPINWEB_MAX_FE_NODE_STEPS on nodes x steps [-]."
@@ -155,7 +171,7 @@ class JobInfo(ResultModel):
     job store's record with ``JobInfo.model_validate(view)``."""
 
     id: str = Field(description="Job id [-].")
-    kind: JobKind = Field(description="fe, fe_ensemble, sizing or optimize [-].")
+    kind: JobKind = Field(description="fe, fe_ensemble, sizing, optimize or dispersion [-].")
     status: JobStatus = Field(description="queued, running, succeeded, failed or cancelled [-].")
     progress: float = Field(description="Fraction done, 0 to 1 [-].")
     message: str = Field(description="What the job is doing or how it ended [-].")
@@ -171,7 +187,8 @@ class JobInfo(ResultModel):
     estimate: dict[str, Any] | None = Field(
         description="fe: nodes, elements, steps, node_steps, wall_time_estimate [s]; "
         "fe_ensemble: the same for all members together, and members; sizing: cells; "
-        "optimize: variables, knots, max_iterations [-]."
+        "optimize: variables, knots, max_iterations; dispersion: members, model (FE: the fe "
+        "figures of all members) [-]."
     )
     result_available: bool = Field(description="GET .../result answers 200 [-].")
     result_bytes: int | None = Field(description="Size of the stored result [bytes].")

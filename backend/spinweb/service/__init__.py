@@ -19,12 +19,15 @@ FE run            :func:`fe`                      job ``fe``, ``spinweb fe``
 FE ensemble       :func:`fe_ensemble`             job ``fe_ensemble``, ``fe --ensemble``
 FE size           :func:`estimate_fe`             job submission, ``spinweb fe --estimate``
 optimal control   :func:`optimize`                POST /control/optimize, ``optimize``, job
+dispersion study  :func:`dispersion`              job ``dispersion``, ``spinweb dispersion``
 a job             :func:`check_job`, `run_job`    POST /jobs, the worker
 ================  ==============================  =========================================
 """
 
 from .analytical import simulate
 from .design import budgets, flywheel
+from .dispersion import dispersion
+from .dispersion import study as dispersion_study
 from .encode import dumps, dumps_str
 from .fe import (
     estimate_fe,
@@ -43,6 +46,8 @@ __all__ = [
     "JobRun",
     "budgets",
     "check_job",
+    "dispersion",
+    "dispersion_study",
     "dumps",
     "dumps_str",
     "estimate_fe",

@@ -20,7 +20,8 @@ from starlette.concurrency import run_in_threadpool
 
 from spinweb.jobs.backend import JobsBackend, open_backend
 from spinweb.jobs.db import JobView, SQLAlchemyError
-from spinweb.jobs.submit import submit
+from spinweb.jobs.submit import cancel, submit
+from spinweb.schemas.dispersion import DISPERSION_JOB_EXAMPLE
 from spinweb.schemas.errors import RequestInvalid, error
 from spinweb.schemas.jobs import (
     FE_JOB_EXAMPLE,
@@ -35,6 +36,7 @@ from spinweb.schemas.jobs import (
     JobStatus,
 )
 from spinweb.service import check_job, fe_vtk_zip
+from spinweb.settings import Settings
 
 from ..deps import SettingsDep
 
@@ -78,6 +80,16 @@ def _get(jobs: JobsBackend, job_id: str) -> JobView:
     return job
 
 
+def _checked(req: JobCreate, settings: Settings) -> tuple[dict[str, Any], dict[str, Any]]:
+    return check_job(
+        req,
+        max_fe_node_steps=settings.max_fe_node_steps,
+        max_dispersion_members=settings.max_dispersion_members,
+        max_t_end=settings.max_t_end,
+        max_samples=settings.max_samples,
+    )
+
+
 _422 = {422: {"description": "Bad params (`loc` names the field), or a limit (named) is hit."}}
 QUEUE_FULL_RETRY_AFTER = 30  # [s] the Retry-After of a full queue's 429 (docs/api.md)
 
@@ -86,7 +98,7 @@ QUEUE_FULL_RETRY_AFTER = 30  # [s] the Retry-After of a full queue's 429 (docs/a
     "",
     status_code=status.HTTP_202_ACCEPTED,
     response_model=JobCreated,
-    summary="Submit a job (fe, fe_ensemble or sizing)",
+    summary="Submit a job (fe, fe_ensemble, sizing or dispersion)",
     responses={
         202: {"description": "Queued; `Location` is the job's URL."},
         **_422,
@@ -104,6 +116,10 @@ def create_job(
             openapi_examples={
                 "fe": {"summary": "A small FE deployment", "value": FE_JOB_EXAMPLE},
                 "sizing": {"summary": "A Fig. 14 grid", "value": SIZING_JOB_EXAMPLE},
+                "dispersion": {
+                    "summary": "The paper's droop case under tolerances, 1000 members",
+                    "value": DISPERSION_JOB_EXAMPLE,
+                },
             }
         ),
     ],
@@ -116,8 +132,10 @@ def create_job(
 
     Limits: at most `SPINWEB_MAX_QUEUED_JOBS` jobs waiting (429 with `Retry-After` beyond,
     the body is not at fault); an `fe` job of at most
-    `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate)."""
-    params, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
+    `SPINWEB_MAX_FE_NODE_STEPS` nodes x time steps (the refusal shows the estimate); a
+    `dispersion` study of at most `SPINWEB_MAX_DISPERSION_MEMBERS` members (an FE study's
+    size counts every member). A dispersion job's members run as tasks on every worker."""
+    params, estimate = _checked(req, settings)
     with _database():
         job = submit(
             jobs.store,
@@ -151,7 +169,7 @@ def estimate_job(req: JobCreate, settings: SettingsDep) -> JobEstimate:
     estimate), but nothing is queued: `fe` answers nodes, elements, time step, steps,
     node-steps and the expected wall time [s] of one worker; `fe_ensemble` the same for all
     members; `sizing` the number of cells."""
-    _, estimate = check_job(req, max_fe_node_steps=settings.max_fe_node_steps)
+    _, estimate = _checked(req, settings)
     return JobEstimate(
         kind=req.kind, estimate=estimate, max_fe_node_steps=settings.max_fe_node_steps
     )
@@ -210,12 +228,14 @@ def get_result(
     format: Annotated[
         Literal["json", "csv", "vtk"],
         Query(
-            description="json: the whole result; csv: the time series (fe) or the cells; "
-            "vtk (fe only): the snapshots as VTK files for ParaView, zipped (docs/fe.md)."
+            description="json: the whole result; csv: the time series (fe), the cells "
+            "(sizing) or the members (dispersion, fe_ensemble); vtk (fe only): the snapshots "
+            "as VTK files for ParaView, zipped (docs/fe.md)."
         ),
     ] = "json",
 ) -> Response:
-    """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`
+    """409 until the job has finished; fe: the simulation result, sizing: `{"cells": [...]}`,
+    dispersion: the aggregate (probability, percentiles, sensitivities; its members as CSV)
     (docs/api.md)."""
     job = _get(jobs, job_id)
     if format == "vtk" and job.kind != "fe":
@@ -270,10 +290,11 @@ def get_result(
 )
 def cancel_job(job_id: str, jobs: JobsDep) -> JobCreated:
     """A queued job is cancelled at once and never starts; a running one stops within a few
-    seconds (its worker polls the flag) and ends `cancelled`."""
+    seconds (its worker polls the flag) and ends `cancelled`. A dispersion job's remaining
+    members stop; its result is the aggregate of the members that ran (status cancelled)."""
     _get(jobs, job_id)
     with _database():
-        job = jobs.store.request_cancel(job_id)
+        job = cancel(jobs.store, jobs.huey, job_id)
     assert job is not None
     if job.status in ("succeeded", "failed"):
         raise HTTPException(
