@@ -638,7 +638,10 @@ export function create(section, { saveURL, params }) {
     for (const P of positions) for (const q of P) { R = Math.max(R, Math.abs(q[0]), Math.abs(q[1])); Z = Math.max(Z, Math.abs(q[2])); }
     R *= 1.04;
     const zr = Math.max(Z * 1.1, R * 0.08);
-    frames = { times, positions, elements, R, zr, l0, rh };
+    // each cable's tension at each snapshot (the solver's own taut/slack state), where the
+    // result has it; older results: the chord against the rest length
+    const tension = snaps.tension?.length === times.length ? snaps.tension : null;
+    frames = { times, positions, elements, R, zr, l0, rh, tension };
     const circle = Array.from({ length: 61 }, (_, i) => (2 * Math.PI * i) / 60);
     const line = (name, color, width) => ({ type: 'scatter3d', mode: 'lines', name, line: { color, width }, hoverinfo: 'skip', x: [], y: [], z: [] });
     const data = [
@@ -677,17 +680,20 @@ export function create(section, { saveURL, params }) {
     draw(times.length - 1);
   }
 
-  /** Element states at snapshot k: taut (chord >= (1 - TAUT_TOL) l0), slack, on the hub. */
+  /** Element states at snapshot k: on the hub; taut (tension > 0, the solver's criterion,
+   *  or without tensions chord >= (1 - TAUT_TOL) l0); slack. */
   function states(k) {
     const P = frames.positions[k];
+    const T = frames.tension ? frames.tension[k] : null;
     const hubR = frames.rh * (1 + 1e-3);
     const onHub = (q) => Math.hypot(q[0], q[1]) <= hubR;
     const out = [];
-    for (const [a, b] of frames.elements) {
+    for (const [i, [a, b]] of frames.elements.entries()) {
       const pa = P[a];
       const pb = P[b];
       if (!pa || !pb) { out.push(null); continue; }
       if (onHub(pa) && onHub(pb)) { out.push('hub'); continue; }
+      if (T) { out.push(T[i] > 0 ? 'taut' : 'slack'); continue; }
       const chord = Math.hypot(pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]);
       out.push(chord >= frames.l0 * (1 - TAUT_TOL) ? 'taut' : 'slack');
     }
@@ -718,7 +724,9 @@ export function create(section, { saveURL, params }) {
     };
     webLegend.replaceChildren(...order.map((s) => el('li', { dataset: { state: s, count: String(count[s]) } },
       el('span', { class: 'swatch', style: `background:${WEB_COLORS[s]}` }), el('span', { text: names[s] }))),
-    el('li', { class: 'note', text: `taut: chord within ${fmt(TAUT_TOL * 100)} % of the rest length ${fmt(frames.l0)} m (from the snapshots, 0.1 mm resolution)` }));
+    el('li', { class: 'note', text: frames.tension
+      ? 'taut: the cable carries tension at this snapshot (the solver\'s state, as in the taut fraction)'
+      : `taut: chord within ${fmt(TAUT_TOL * 100)} % of the rest length ${fmt(frames.l0)} m (from the snapshots, 0.1 mm resolution)` }));
     slider.value = String(k);
     timeLabel.textContent = `t = ${fmt(frames.times[k], 4)} s (${k + 1}/${frames.times.length})`;
   }

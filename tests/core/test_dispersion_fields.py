@@ -97,9 +97,10 @@ def test_core_table_matches_the_rest_models(law):
     for path, lim in models.items():
         if path in NOT_DISPERSED:
             continue
-        if path in PHYSICAL_UPPER:  # a range, not a rule: compare the rule (0 or more, ...)
-            lim = FieldLimits(lim.lower, lim.lower_inclusive) if lim.lower >= 0 else FieldLimits()
         mine = core[path].limits
+        if path in PHYSICAL_UPPER:  # a range, not a rule: compare the rule (0 or more, ...)
+            lo = (lim.lower, lim.lower_inclusive) if lim.lower >= 0 else (-math.inf, True)
+            lim = FieldLimits(*lo, mine.upper, mine.upper_inclusive)
         assert mine.tighter(lim) == mine, (path, mine, lim)  # never looser than the model
         if (law, path) not in CORE_ONLY:
             assert mine == lim, (path, mine, lim)

@@ -138,7 +138,7 @@ ROWS: list[Row] = [
         json_body=changed(D, extra=1)),
     Row("unknown", "unknown nested field `system.colour`", SIM, 422, "Extra inputs are not permitted",
         ["body", "system", "colour"], json_body=changed(D, system__colour="red")),
-    Row("unknown", "unknown control law `bang_bang`", SIM, 422, "Input tag 'bang_bang' found using 'law' does not match any of the expected tags: 'none', 'droop', 'spin_up', 'scheduled'", ["body", "control", "law"],
+    Row("unknown", "unknown control law `bang_bang`", SIM, 422, "Input tag 'bang_bang' found using 'law' does not match any of the expected tags: 'none', 'droop', 'spin_up', 'scheduled', 'table'", ["body", "control", "law"],
         json_body=changed(D, control={"law": "bang_bang"})),
     Row("unknown", "no control law", SIM, 422, "Unable to extract tag using discriminator 'law'", ["body", "control", "law"],
         json_body=changed(D, control={"torque_max": 126})),
@@ -162,7 +162,7 @@ ROWS: list[Row] = [
     Row("huge body", "body of 2 MiB + 1 byte (`SPINWEB_MAX_BODY_BYTES`)", "/api/v1/budgets",
         413, "request body larger than the limit of 2097152 bytes (SPINWEB_MAX_BODY_BYTES); send less, or run large grids as jobs", raw=json.dumps(BUDGET_EXAMPLE).encode().ljust(2 * 1024 * 1024 + 1)),
     # --- jobs ---
-    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input tag 'xyz' found using 'kind' does not match any of the expected tags: 'fe', 'fe_ensemble', 'sizing', 'dispersion'", ["body", "kind"],
+    Row("jobs", "unknown job kind `xyz`", JOBS, 422, "Input tag 'xyz' found using 'kind' does not match any of the expected tags: 'fe', 'fe_ensemble', 'sizing', 'optimize', 'dispersion'", ["body", "kind"],
         json_body={"kind": "xyz", "params": {}}),
     Row("jobs", "fe_ensemble with `members = 0`", JOBS, 422, "Input should be greater than or equal to 1",
         ["body", "params", "members"],
