@@ -228,7 +228,10 @@ def test_cancel_keeps_series_so_far():
 
 
 def test_instability_stops_with_a_clear_message():
-    r = run(params(cfl=3.0, simulation={"t_end": 0.5, "samples": 51}))
+    # cfl 4 (the largest accepted): at 1 < cfl < 4 the energy-consistent slack/taut switch
+    # caps the energy of elements that go slack, so a folded (mostly slack) web can take
+    # longer than this run to blow up
+    r = run(params(cfl=4.0, simulation={"t_end": 0.5, "samples": 51}))
     assert r.status == "failed"
     assert "instability" in r.message
     assert 1 <= r.series["t"].size < 51

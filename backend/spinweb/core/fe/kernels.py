@@ -6,6 +6,9 @@ velocities at half steps ``v^{n-1/2}``):
 1. **Cables.** Corotational truss with the no-compression law (Eq. 30):
    ``N = max(k (l - l0) + beta k dl/dt, 0)`` for ``l > l0`` else 0, ``k = E A / l0``,
    along the current chord (central forces, so angular momentum is conserved exactly).
+   Undamped (``beta = 0``), an element between free nodes that switched between slack and
+   taut gets a chord impulse that cancels the scheme's energy error of the switch
+   (:func:`switch_impulses_jit`; docs/fe.md, "Chatter").
 2. **Lift-off.** A node in contact stays on the hub while the cables do not pull it off:
    it is released when the outward radial cable force exceeds ``(hold - 1) m omega^2 r``
    (``hold = 1``: the hub holds a wound node against its own centrifugal force and lets it go
@@ -113,6 +116,191 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
             force[b, 2] -= fz
 
 
+@njit(nogil=True, cache=True, fastmath=FAST)
+def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
+    """:func:`cable_forces_jit` without damping, listing the slack/taut switches for
+    :func:`switch_impulses_jit` (undamped runs).
+
+    Row 0 of ``cross`` (4, E) holds 1 for an element taut at the last call, 0 slack, plus 2
+    while a correction is pending. The elements that switched since the last call (row 0 gets
+    + 4) or have a correction pending are written to ``active``; returns their number.
+    """
+    E = elem.shape[0]
+    n_active = 0
+    for e in range(E):
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        l2 = dx * dx + dy * dy + dz * dz
+        L0 = l0[e]
+        taut = l2 > L0 * L0
+        bit = 1.0 if taut else 0.0
+        code = cross[0, e]
+        if code != bit:  # switched (0 <-> 1) or a correction pending (2, 3)
+            active[n_active] = e
+            n_active += 1
+            was = 1.0 if code == 1.0 or code == 3.0 else 0.0
+            cross[0, e] = bit + (2.0 if code >= 2.0 else 0.0) + (4.0 if was != bit else 0.0)
+        if taut:
+            il = 1.0 / math.sqrt(l2)
+            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            fx = f * dx
+            fy = f * dy
+            fz = f * dz
+            force[a, 0] += fx
+            force[a, 1] += fy
+            force[a, 2] += fz
+            force[b, 0] -= fx
+            force[b, 1] -= fy
+            force[b, 2] -= fz
+    return n_active
+
+
+@njit(nogil=True, cache=True)
+def switch_state_jit(x, v, elem, l0, ez, use_ez, dt, cross):
+    """Start :func:`switch_forces_jit`'s state ``cross`` (4, E): each element's slack/taut
+    state one step back, at ``x - dt v`` (where the free leapfrog and the hub's rotation put
+    the nodes), nothing pending."""
+    for e in range(elem.shape[0]):
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0] - dt * (v[b, 0] - v[a, 0])
+        dy = x[b, 1] - x[a, 1] - dt * (v[b, 1] - v[a, 1])
+        dz = x[b, 2] - x[a, 2] - dt * (v[b, 2] - v[a, 2])
+        if use_ez:
+            dz += ez[e]
+        cross[0, e] = 1.0 if dx * dx + dy * dy + dz * dz > l0[e] * l0[e] else 0.0
+        cross[1, e] = 0.0
+        cross[2, e] = 0.0
+        cross[3, e] = 0.0
+
+
+SWITCH_FEEDBACK = 0.3  # a switch's correction is fed back while its error exceeds this share
+
+
+@njit(nogil=True, cache=True)
+def switch_impulses_jit(
+    x, v, flag, inv_mass, elem, l0, kel, ez, use_ez, cross, active, n_active, force, dt, impulse
+):
+    """Energy-consistent slack/taut switches (docs/fe.md, "Chatter"): add to ``force`` the
+    chord impulses that cancel the central-difference energy error of the switches.
+
+    The scheme conserves ``H = K(v^{n-1/2}, v^{n+1/2}) + U(x^n)`` exactly for linear springs:
+    per element and step ``H`` changes by the trapezoid error
+    ``T = dU - dd . (F^{n-1} + F^n) / 2`` of the element's force over its chord change ``dd``,
+    zero for a quadratic ``U``. Across the kink of the no-compression law it is ``-k a b / 2``
+    for a step from ``l - l0 = -a`` to ``+b`` and ``+k a b / 2`` back: each switch is an impact
+    the scheme gets wrong, with a net gain (chatter). For an element between two free nodes
+    that switched in the last step, a force ``N`` along the chord (equal and opposite: momentum
+    and angular momentum stay exact) is added whose own trapezoid terms over this step and the
+    next, ``-N q / 2 + c N^2 / 2``, cancel ``T`` (``q``: the chord's change over both steps,
+    the next one predicted from the cable forces; ``c = dt^2 (1/m_a + 1/m_b)``). At the next
+    step the realized error (``T`` with the forces applied, less what was predicted) is
+    cancelled the same way, and so on while it exceeds ``SWITCH_FEEDBACK`` of the switch's
+    own error. Where ``N`` cannot take the energy out (more than the pair's relative motion
+    along the chord holds) it stops that motion and carries the rest. Elements with a node on
+    the hub are left as they are. The corrections of one step are computed from the cable
+    forces alone, then applied (independent of the element order).
+
+    ``cross[:, e]``: state code (:func:`switch_forces_jit`), the force ``N`` of the last step
+    [N], the energy still to cancel [J], the switch's own error [J]; ``impulse`` (E,) scratch.
+    """
+    for k in range(n_active):
+        e = active[k]
+        a = elem[e, 0]
+        b = elem[e, 1]
+        code = cross[0, e]
+        switched = code >= 4.0
+        if switched:
+            code -= 4.0
+        taut = 1.0 if code == 1.0 or code == 3.0 else 0.0
+        N_prev = cross[1, e]
+        due = cross[2, e]
+        first = cross[3, e]
+        cross[0, e] = taut
+        cross[1, e] = 0.0
+        cross[2, e] = 0.0
+        cross[3, e] = 0.0
+        impulse[k] = 0.0
+        if flag[a] != 0 or flag[b] != 0:
+            continue
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        wx = v[b, 0] - v[a, 0]
+        wy = v[b, 1] - v[a, 1]
+        wz = v[b, 2] - v[a, 2]
+        px = dx - dt * wx  # the chord one step back (free nodes moved by dt v)
+        py = dy - dt * wy
+        pz = dz - dt * wz
+        L0 = l0[e]
+        ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+        lp = math.sqrt(px * px + py * py + pz * pz)
+        if ln < 1e-3 * L0 or lp < 1e-3 * L0:
+            continue
+        k_e = kel[e]
+        sn = max(ln - L0, 0.0)
+        sp = max(lp - L0, 0.0)
+        fp = (k_e * sp + N_prev) / lp  # force per chord length applied one step back
+        fn = k_e * sn / ln  # elastic force per chord length now
+        T = 0.5 * k_e * (sn * sn - sp * sp) - 0.5 * dt * (
+            wx * (fp * px + fn * dx) + wy * (fp * py + fn * dy) + wz * (fp * pz + fn * dz)
+        )
+        D = T - due  # energy error not yet cancelled [J]
+        if switched:
+            first = abs(D)
+        elif abs(D) <= SWITCH_FEEDBACK * first:
+            continue
+        if D == 0.0:
+            continue
+        im_a = inv_mass[a]
+        im_b = inv_mass[b]
+        # relative velocity at n + 1/2 under the cable forces
+        ux = wx + dt * (force[b, 0] * im_b - force[a, 0] * im_a)
+        uy = wy + dt * (force[b, 1] * im_b - force[a, 1] * im_a)
+        uz = wz + dt * (force[b, 2] * im_b - force[a, 2] * im_a)
+        il = 1.0 / ln
+        qm = dt * (wx * dx + wy * dy + wz * dz) * il
+        qp = dt * (ux * dx + uy * dy + uz * dz) * il
+        q = qm + qp
+        c2 = dt * dt * (im_a + im_b)
+        disc = q * q - 8.0 * c2 * D
+        if disc < 0.0:
+            N = q / (2.0 * c2)  # the most it can take out: the pair's chord motion stopped
+        else:
+            N = (q - math.copysign(math.sqrt(disc), q)) / (2.0 * c2)
+        left = -D + 0.5 * N * q - 0.5 * c2 * N * N  # not cancelled (0 unless disc < 0)
+        cross[0, e] = taut + 2.0
+        cross[1, e] = N
+        cross[2, e] = -0.5 * N * qp + 0.5 * c2 * N * N + left
+        cross[3, e] = first
+        impulse[k] = N * il
+    for k in range(n_active):
+        f = impulse[k]
+        if f == 0.0:
+            continue
+        e = active[k]
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        force[a, 0] += f * dx
+        force[a, 1] += f * dy
+        force[a, 2] += f * dz
+        force[b, 0] -= f * dx
+        force[b, 1] -= f * dy
+        force[b, 2] -= f * dz
+
+
 @njit(nogil=True, cache=True)
 def advance_jit(
     x,
@@ -147,7 +335,15 @@ def advance_jit(
     Returns the number of steps done (fewer when the hub rate turns non-finite).
     """
     P = x.shape[0]
-    elem.shape[0]
+    # undamped: the energy-consistent slack/taut switch (switch_impulses_jit); its state lives
+    # for this call (losing the pending corrections between calls changes nothing measurable)
+    switch = beta == 0.0
+    Es = elem.shape[0] if switch else 0
+    cross = np.empty((4, Es))
+    active = np.empty(Es, dtype=np.int32)
+    impulse = np.empty(Es)
+    if switch:
+        switch_state_jit(x, v, elem, l0, ez, use_ez, dt, cross)
     theta = hub[H_THETA]
     om = hub[H_OMEGA]
     J = hub[H_J]
@@ -169,7 +365,28 @@ def advance_jit(
     for step in range(nsteps):
         t = t0 + step * dt
         # 1. cable forces
-        cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force)
+        if switch:
+            n_active = switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active)
+            if n_active > 0:
+                switch_impulses_jit(
+                    x,
+                    v,
+                    flag,
+                    inv_mass,
+                    elem,
+                    l0,
+                    kel,
+                    ez,
+                    use_ez,
+                    cross,
+                    active,
+                    n_active,
+                    force,
+                    dt,
+                    impulse,
+                )
+        else:
+            cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force)
         # 2. lift-off and the rigid body's sums
         I_att = 0.0
         L_att = 0.0

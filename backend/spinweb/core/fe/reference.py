@@ -43,6 +43,13 @@ def advance_numpy(
     if mu < math.inf:
         raise ValueError("the numpy reference models the sticking contact only (mu = inf)")
     a, b = elem[:, 0], elem[:, 1]
+    switch = beta == 0.0  # undamped: the energy-consistent slack/taut switch, as the kernel
+    if switch:
+        p = x[b] - x[a] - dt * (v[b] - v[a])
+        if use_ez:
+            p[:, 2] += ez
+        cross = np.zeros((4, elem.shape[0]))
+        cross[0] = np.einsum("ij,ij->i", p, p) > l0 * l0
     om = float(hub[K.H_OMEGA])
     J = float(hub[K.H_J])
     rh2 = r_h * r_h
@@ -51,8 +58,9 @@ def advance_numpy(
         d = x[b] - x[a]
         if use_ez:
             d[:, 2] += ez
-        ln = np.sqrt(np.einsum("ij,ij->i", d, d))
-        taut = ln > l0
+        l2 = np.einsum("ij,ij->i", d, d)
+        ln = np.sqrt(l2)
+        taut = l2 > l0 * l0
         f = np.zeros_like(ln)
         f[taut] = np.maximum(kel[taut] * (1.0 - l0[taut] / ln[taut]), 0.0)
         if beta > 0.0:
@@ -65,6 +73,8 @@ def advance_numpy(
         force[:] = 0.0
         np.add.at(force, a, fv)
         np.subtract.at(force, b, fv)
+        if switch:
+            _switch_impulses(x, v, flag, inv_mass, a, b, l0, kel, ez, use_ez, cross, l2, force, dt)
         # lift-off
         on = flag == 1
         r = np.sqrt(x[:, 0] ** 2 + x[:, 1] ** 2)
@@ -141,3 +151,78 @@ def advance_numpy(
     hub[K.H_OMEGA] = om
     force[:] = 0.0
     return nsteps
+
+
+def _switch_impulses(
+    x: np.ndarray,
+    v: np.ndarray,
+    flag: np.ndarray,
+    inv_mass: np.ndarray,
+    ea: np.ndarray,
+    eb: np.ndarray,
+    l0: np.ndarray,
+    kel: np.ndarray,
+    ez: np.ndarray,
+    use_ez: bool,
+    cross: np.ndarray,
+    l2: np.ndarray,
+    force: np.ndarray,
+    dt: float,
+) -> None:
+    """The energy-consistent slack/taut switch of
+    :func:`~spinweb.core.fe.kernels.switch_impulses_jit`, vectorised: the chord impulses that
+    cancel the switches' trapezoid error, fed back while it exceeds ``SWITCH_FEEDBACK`` of it.
+    ``force`` holds the cable forces on entry; ``cross`` is updated as the kernel does."""
+    bit = (l2 > l0 * l0).astype(float)
+    code = cross[0]
+    idx = np.flatnonzero(code != bit)
+    if idx.size == 0:
+        return
+    c = code[idx]
+    taut = bit[idx]
+    was = ((c == 1.0) | (c == 3.0)).astype(float)
+    switched = was != taut
+    n_prev, due, first = cross[1, idx].copy(), cross[2, idx].copy(), cross[3, idx].copy()
+    cross[0, idx] = taut
+    cross[1:, idx] = 0.0
+    a, b = ea[idx], eb[idx]
+    d = x[b] - x[a]
+    if use_ez:
+        d[:, 2] += ez[idx]
+    w = v[b] - v[a]
+    p = d - dt * w
+    L0 = l0[idx]
+    ln = np.sqrt(np.einsum("ij,ij->i", d, d))
+    lp = np.sqrt(np.einsum("ij,ij->i", p, p))
+    ok = (flag[a] == 0) & (flag[b] == 0) & (ln >= 1e-3 * L0) & (lp >= 1e-3 * L0)
+    k_e = kel[idx]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sn = np.maximum(ln - L0, 0.0)
+        sp = np.maximum(lp - L0, 0.0)
+        fp = (k_e * sp + n_prev) / lp
+        fn = k_e * sn / ln
+        work = np.einsum("ij,ij->i", w, fp[:, None] * p + fn[:, None] * d)
+        D = 0.5 * k_e * (sn * sn - sp * sp) - 0.5 * dt * work - due
+        first = np.where(switched, np.abs(D), first)
+        ok &= (switched | (np.abs(D) > K.SWITCH_FEEDBACK * first)) & (D != 0.0)
+        u = w + dt * (force[b] * inv_mass[b, None] - force[a] * inv_mass[a, None])
+        qm = dt * np.einsum("ij,ij->i", w, d) / ln
+        qp = dt * np.einsum("ij,ij->i", u, d) / ln
+        q = qm + qp
+        c2 = dt * dt * (inv_mass[a] + inv_mass[b])
+        disc = q * q - 8.0 * c2 * D
+        N = np.where(
+            disc < 0.0,
+            q / (2.0 * c2),
+            (q - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q)) / (2.0 * c2),
+        )
+        left = -D + 0.5 * N * q - 0.5 * c2 * N * N
+    ok &= np.isfinite(N)
+    j = idx[ok]
+    cross[0, j] = taut[ok] + 2.0
+    cross[1, j] = N[ok]
+    cross[2, j] = (-0.5 * N * qp + 0.5 * c2 * N * N + left)[ok]
+    cross[3, j] = first[ok]
+    fv = (N / ln)[ok, None] * d[ok]
+    np.add.at(force, a[ok], fv)
+    np.subtract.at(force, b[ok], fv)
