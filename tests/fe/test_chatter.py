@@ -129,9 +129,8 @@ def test_undamped_point_mass_limit_matches_analytical():
 
 def test_kernel_matches_numpy_reference_through_switches():
     """Straight arms started at rest length spin up and vibrate axially, elements switching
-    between slack and taut from the first steps: kernel and numpy twin agree (before the
-    rounding differences grow, about 200 steps), and the correction changes the motion by far
-    more than that."""
+    between slack and taut after about 100 steps: over 200 steps kernel and numpy twin agree,
+    and the correction changes the motion by far more than they differ."""
     p = FEParams.from_dict(uncontrolled_arms(initial_state="deployed", **UNDAMPED))
     pl = solver.plan(p)
     m = pl.model
@@ -145,10 +144,10 @@ def test_kernel_matches_numpy_reference_through_switches():
         hub = np.zeros(K.H_SIZE)
         hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = p.omega_0
         hub[K.H_J] = m.hub_inertia
-        args = (beta, st.force, hub, p.control.pack(), pl.dt, 100, m.hub_radius, 1.0, 0.0)
+        args = (beta, st.force, hub, p.control.pack(), pl.dt, 200, m.hub_radius, 1.0, 0.0)
         fn(*st.kernel_arrays(), *args, math.inf, 0.0)
         out.append((st.x.copy(), st.v.copy()))
     (x1, v1), (x2, v2), (_, v3) = out
     assert np.abs(x1 - x2).max() < 1e-10
     assert np.abs(v1 - v2).max() < 1e-7
-    assert np.abs(v1 - v3).max() > 1e-6
+    assert np.abs(v1 - v3).max() > 1e-5

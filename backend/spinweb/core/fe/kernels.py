@@ -116,6 +116,9 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force):
             force[b, 2] -= fz
 
 
+SWITCH_BAND = 1e-12  # relative band of l^2 about l0^2 in which a switch is not yet counted
+
+
 @njit(nogil=True, cache=True, fastmath=FAST)
 def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
     """:func:`cable_forces_jit` without damping, listing the slack/taut switches for
@@ -123,7 +126,9 @@ def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
 
     Row 0 of ``cross`` (4, E) holds 1 for an element taut at the last call, 0 slack, plus 2
     while a correction is pending. The elements that switched since the last call (row 0 gets
-    + 4) or have a correction pending are written to ``active``; returns their number.
+    + 4) or have a correction pending are written to ``active``; returns their number. A
+    switch to within ``SWITCH_BAND`` of ``l0^2`` (rounding: the fold's cables lie at their rest
+    length) waits until the element is clearly on the new side; its error is that small.
     """
     E = elem.shape[0]
     n_active = 0
@@ -141,10 +146,12 @@ def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
         bit = 1.0 if taut else 0.0
         code = cross[0, e]
         if code != bit:  # switched (0 <-> 1) or a correction pending (2, 3)
-            active[n_active] = e
-            n_active += 1
-            was = 1.0 if code == 1.0 or code == 3.0 else 0.0
-            cross[0, e] = bit + (2.0 if code >= 2.0 else 0.0) + (4.0 if was != bit else 0.0)
+            pending = code >= 2.0
+            if pending or abs(l2 - L0 * L0) > SWITCH_BAND * L0 * L0:
+                active[n_active] = e
+                n_active += 1
+                was = 1.0 if code == 1.0 or code == 3.0 else 0.0
+                cross[0, e] = bit + (2.0 if pending else 0.0) + (4.0 if was != bit else 0.0)
         if taut:
             il = 1.0 / math.sqrt(l2)
             f = max(kel[e] * (1.0 - L0 * il), 0.0)

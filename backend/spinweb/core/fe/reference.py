@@ -175,7 +175,8 @@ def _switch_impulses(
     ``force`` holds the cable forces on entry; ``cross`` is updated as the kernel does."""
     bit = (l2 > l0 * l0).astype(float)
     code = cross[0]
-    idx = np.flatnonzero(code != bit)
+    band = np.abs(l2 - l0 * l0) > K.SWITCH_BAND * l0 * l0
+    idx = np.flatnonzero((code != bit) & ((code >= 2.0) | band))
     if idx.size == 0:
         return
     c = code[idx]
