@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from fe_cases import PI_10, paper_system, uncontrolled_arms
+from fe_cases import PI_10, UNDAMPED, paper_system, uncontrolled_arms
 
 from spinweb.core import analytical
 from spinweb.core.control import Control
@@ -16,7 +16,6 @@ from spinweb.core.fe.fold import initial_velocity
 from spinweb.core.fe.mesh import Model
 from spinweb.core.system import System
 
-UNDAMPED = {"damping": 0.0, "mass_damping": 0.0, "contact_friction": None}
 NO_SWITCH = 1e-300  # a stiffness damping too small to matter: the kernel without the correction
 
 
@@ -58,7 +57,8 @@ def _bounce(model: Model, phase: float, beta: float, fn=K.advance_jit) -> tuple[
     hub = np.zeros(K.H_SIZE)
     hub[K.H_J] = 1.0
     ctrl = Control(law="none").pack()
-    fn(*st.kernel_arrays(), beta, st.force, hub, ctrl, dt, 40, 1.0, 1.0, 0.0, math.inf, 0.0)
+    args = [*st.kernel_arrays(), beta, st.force, hub, ctrl, dt, 40, 1.0, 1.0, 0.0, math.inf, 0.0]
+    fn(*args, st.fdprev, *([st.fric] if fn is K.advance_jit else []))
     assert np.hypot(*(st.x[1] - st.x[0])[:2]) < 1.0  # slack again, flying apart no more
     ke1 = 0.5 * float(np.sum(m * np.sum(st.v**2, axis=1)))
     return ke1 / ke0, float(np.sum(m * st.v[:, 0])) - p0
@@ -145,7 +145,8 @@ def test_kernel_matches_numpy_reference_through_switches():
         hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = p.omega_0
         hub[K.H_J] = m.hub_inertia
         args = (beta, st.force, hub, p.control.pack(), pl.dt, 200, m.hub_radius, 1.0, 0.0)
-        fn(*st.kernel_arrays(), *args, math.inf, 0.0)
+        extra = (st.fric,) if fn is K.advance_jit else ()
+        fn(*st.kernel_arrays(), *args, math.inf, 0.0, st.fdprev, *extra)
         out.append((st.x.copy(), st.v.copy()))
     (x1, v1), (x2, v2), (_, v3) = out
     assert np.abs(x1 - x2).max() < 1e-10
