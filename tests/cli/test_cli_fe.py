@@ -31,26 +31,27 @@ def test_fe_run_writes_json_and_csv(tmp_path, capsys):
 
 
 def test_fe_prints_the_numerical_error_warning(tmp_path, capsys):
-    """An undamped arms run chatters: ``spinweb fe`` prints the result's warning, with its
-    cause and remedy, on stderr (the run itself succeeds: exit 0)."""
+    """Straight arms spinning up with a damping too light to act chatter between slack and
+    taut: ``spinweb fe`` prints the result's warning, with its cause and remedy, on stderr
+    (the run itself succeeds: exit 0; undamped, damping 0, the switch correction keeps the
+    energy)."""
     import math
 
     d = {
         "system": json.loads(EXAMPLE.read_text())["system"],
         "control": {"law": "none"},
-        "simulation": {"t_end": 20.0, "samples": 201, "omega_0": math.pi / 10},
+        "simulation": {"t_end": 5.0, "samples": 51, "omega_0": math.pi / 10},
         "deployment": "arms",
+        "initial_state": "deployed",
         "arm_elements": 40,
-        "damping": 0,
-        "mass_damping": 0,
-        "contact_friction": None,
+        "damping": 1e-6,
     }
     f, out = tmp_path / "bare.json", tmp_path / "out.json"
     f.write_text(json.dumps(d))
     assert main(["fe", str(f), "-o", str(out)]) == 0
     err = capsys.readouterr().err
     assert "warning: numerical error: the energy balance" in err
-    assert "chatter" in err and "set damping" in err
+    assert "chatter" in err and "set damping >= 0.05" in err and "cfl <= 0.4" in err
     assert json.loads(out.read_text())["summary"]["energy_balance_max"] > 0.01
 
 

@@ -16,7 +16,9 @@ from spinweb.core.fe.fold import initial_velocity
 from spinweb.core.fe.mesh import Model
 from spinweb.core.system import System
 
-NO_SWITCH = 1e-300  # a stiffness damping too small to matter: the kernel without the correction
+# a stiffness damping too small to act: the kernel's plain (damped) path, which has no switch
+# correction, i.e. the undamped kernel as it was before the correction
+NO_SWITCH = 1e-300
 
 
 def _pair(m_a: float, m_b: float) -> Model:
@@ -81,45 +83,53 @@ def test_switch_correction_makes_a_bounce_elastic(masses):
 
 
 def test_undamped_arms_keep_their_energy():
-    """The paper's system, uncontrolled from pi/10, undamped: without the correction the arms
-    gain 20 % by 16 s and fail at 27.6 s (docs/fe.md, "Chatter"); with it the energy is kept
-    to 1e-5, and the arms follow the damped run (zeta = 0.05)."""
+    """The paper's system, uncontrolled from pi/10, undamped: without the correction (a
+    damping too small to act takes the kernel's plain path) the arms gain tens of per cent by
+    20 s (docs/fe.md, "Chatter"); with it the energy balance stays below 1e-6 with no warning,
+    and the arms follow the damped run (zeta = 0.05)."""
     p = uncontrolled_arms(**UNDAMPED, simulation={"t_end": 30.0, "samples": 301, "omega_0": PI_10})
     r = run(p)
     s = r.series
     assert r.status == "succeeded"
-    E0 = s["kinetic_energy"][0] + s["strain_energy"][0]
-    assert np.abs(s["energy_dissipated"]).max() < 1e-5 * E0
+    assert r.summary["energy_balance_max"] < 1e-6
+    assert not any(w.startswith("numerical error") for w in r.warnings)
     L = s["angular_momentum"]
     assert np.abs(L - L[0]).max() <= 1e-9 * abs(L[0])
     d = run({**p, "damping": 0.05}).series
     assert np.abs(s["arm_length"] - d["arm_length"]).max() < 0.01 * 50.0
     assert np.abs(s["omega_hub"] - d["omega_hub"]).max() < 0.005 * PI_10
+    plain = run({**p, "damping": NO_SWITCH, "simulation": {**p["simulation"], "t_end": 20.0}})
+    assert plain.summary["energy_balance_max"] > 0.1  # the chatter the correction removes
 
 
 def test_undamped_point_mass_limit_matches_analytical():
-    """Web mass near zero, uncontrolled, undamped (without the correction this run fails at
-    3.6 s): within the bounds the damped run meets, L within 2 % of H and omega_h within 1 %
-    of omega_0 of the analytical model over 0-40 s, the hub reversing at its time."""
-    sysd = paper_system(web_mass=0.01)
+    """Web mass near zero (0.04 kg), uncontrolled, undamped, the default 80 elements per arm:
+    without the correction the run fails ("instability") within 5 s; with it, it succeeds and
+    meets the bounds the damped run meets: L within 2 % of H and omega_h within 1 % of
+    omega_0 of the analytical model (lagrange, from the FE's initial free length) over
+    0-30 s, the hub reversing at its time. About 15 s."""
+    sysd = paper_system(web_mass=0.04)
     p = {
         "system": sysd,
         "control": {"law": "none"},
-        "simulation": {"t_end": 40.0, "samples": 801, "omega_0": PI_10},
+        "simulation": {"t_end": 30.0, "samples": 601, "omega_0": PI_10},
         "deployment": "arms",
-        "arm_elements": 80,
         "snapshots": 0,
         **UNDAMPED,
     }
+    plain = run({**p, "damping": NO_SWITCH})
+    assert plain.status == "failed" and "instability" in plain.message
+    assert plain.series["t"][-1] < 5.0
     r = run(p)
     assert r.status == "succeeded"
+    assert r.summary["energy_balance_max"] < 1e-3
     a = analytical.simulate(
         System(**{**sysd, "arm_model": "lagrange"}),
         Control(law="none"),
-        40.0,
+        30.0,
         omega_0=PI_10,
         initial_length=r.summary["initial_free_length"],
-        samples=801,
+        samples=601,
     )
     s, A = r.series, a.series
     assert np.abs(s["arm_length"] - A["arm_length"]).max() <= 0.02 * 50.0

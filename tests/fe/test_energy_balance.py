@@ -11,7 +11,7 @@ import pytest
 from fe_cases import DROOP, PI_10, UNDAMPED, paper_system, uncontrolled_arms
 
 from spinweb.core.fe import FREE, SERIES_UNITS, TIED, Model, run
-from spinweb.core.fe.solver import BALANCE_WARNING
+from spinweb.core.fe.solver import BALANCE_WARNING, CHATTER_CFL, CHATTER_DAMPING
 
 
 def _thrown_node(v0, J=2.0, omega_0=1.0, t_end=1.0):
@@ -103,21 +103,39 @@ def test_balance_fields_units_and_scales():
     assert not any("numerical error" in w for w in r.warnings)
     d = r.to_dict()
     assert d["units"]["energy_balance"] == "1" and len(d["momentum_balance"]) == 201
-    assert "energy_balance" in r.to_csv().splitlines()[0].split(",")
+    assert "energy_balance [1]" in r.to_csv().splitlines()[0].split(",")  # name [unit]
 
 
-def test_undamped_arms_chatter_and_the_result_says_so():
-    """Undamped, the arms' cables chatter between slack and taut and the scheme gains energy
-    (docs/fe.md, "Chatter"): the result warns with the time, the cause and the remedy, long
-    before the instability verdict. Damped as by default, the same run has no such warning."""
+def test_chatter_and_the_result_says_so():
+    """A damping too light to act (1e-6) leaves the arms' slack/taut chatter in: the scheme
+    gains energy at the switches (docs/fe.md, "Chatter") and the result warns with the time,
+    the cause and the remedy, long before the instability verdict. Undamped (0), the switch
+    correction keeps the energy, and damped as by default there is no chatter: no warning."""
     p = uncontrolled_arms(simulation={"t_end": 20.0, "samples": 201, "omega_0": PI_10})
+    light = run({**p, **UNDAMPED, "damping": 1e-6})
+    assert light.status == "succeeded"  # not yet a blow-up ...
+    assert light.summary["energy_balance_max"] > 10 * BALANCE_WARNING  # ... but a gain
+    (w,) = [w for w in light.warnings if w.startswith("numerical error: the energy balance")]
+    assert "from t = " in w and "chatter between slack and taut" in w
+    assert "the damping 1e-06 is too light" in w
+    assert f"set damping >= {CHATTER_DAMPING:g}" in w and f"cfl <= {CHATTER_CFL:g}" in w
     bare = run({**p, **UNDAMPED})
-    assert bare.status == "succeeded"  # not yet a blow-up ...
-    assert bare.summary["energy_balance_max"] > BALANCE_WARNING  # ... but a numerical gain
-    (w,) = [w for w in bare.warnings if w.startswith("numerical error: the energy balance")]
-    assert "chatter" in w and "set damping" in w and "from t = " in w
     damped = run(p)
+    assert bare.summary["energy_balance_max"] < 1e-6
     assert damped.summary["energy_balance_max"] < BALANCE_WARNING
-    assert not any(w.startswith("numerical error") for w in damped.warnings)
     for r in (bare, damped):
+        assert not any(w.startswith("numerical error") for w in r.warnings)
+    for r in (light, bare, damped):
         assert r.summary["momentum_balance_max"] < 1e-9
+
+
+def test_undamped_chatter_warning_names_cause_and_remedy():
+    """The warning's text for an undamped run whose balance still drifts past the threshold.
+    No such run is known (the uncontrolled arms at cfl 0.95 and 0.99 keep 1e-7 for 20 s, the
+    undamped web at w = 5 m 2e-5 for 10 s); should one appear, it names what the correction
+    leaves out, and the same remedies."""
+    from spinweb.core.fe.solver import chatter_cause
+
+    text = chatter_cause(0.0)
+    assert "switch correction" in text and "does not cover" in text
+    assert f"set damping >= {CHATTER_DAMPING:g}" in text and f"cfl <= {CHATTER_CFL:g}" in text

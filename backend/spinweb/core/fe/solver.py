@@ -21,7 +21,7 @@ from ..timegrid import output_grid
 from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
-from .params import FEParams, defaults
+from .params import DEFAULT_DAMPING, FEParams
 from .results import SERIES_UNITS, FEResult, Snapshots
 
 Progress = Callable[[float, str], None]
@@ -679,6 +679,35 @@ def _warnings(
     return out
 
 
+# Chatter (docs/fe.md, "Chatter"): the least cable damping that takes the slack/taut switches'
+# energy gain out of a damped run, and the step that keeps it below BALANCE_WARNING without
+# damping (the uncontrolled arms at cfl 0.4: 3e-5 in 30 s)
+CHATTER_DAMPING = 0.05
+CHATTER_CFL = 0.4
+
+
+def chatter_cause(damping: float) -> str:
+    """The cause and the remedy of an energy gain at ``damping`` below ``CHATTER_DAMPING``
+    (the text of the balance warning after its numbers)."""
+    if damping == 0.0:
+        where = (
+            'the undamped run\'s switch correction (docs/fe.md, "Chatter") does not cover '
+            "them all (elements with a node on the hub, switches it cannot take the energy out "
+            "of)"
+        )
+    else:
+        where = (
+            f"the damping {damping:g} is too light to take it out (the switch correction is "
+            "for undamped runs, damping 0)"
+        )
+    return (
+        "the cables chatter between slack and taut: a switch within a time step is an impact "
+        "that the explicit (central-difference) step gets wrong, with a net energy gain, and "
+        f"{where}; set damping >= {CHATTER_DAMPING:g} (the default is {DEFAULT_DAMPING:g}) or "
+        f"cfl <= {CHATTER_CFL:g}"
+    )
+
+
 def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any]) -> list[str]:
     """Warnings for an energy or angular-momentum balance beyond ``BALANCE_WARNING``."""
     out: list[str] = []
@@ -694,14 +723,8 @@ def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any
             f"{BALANCE_WARNING:.0%} of its scale (initial energy + integral of |M w| dt) from "
             f"t = {t[over[0]]:.4g} s, up to {eb[i]:+.2%} of {scale:.4g} J at t = {t[i]:.4g} s"
         )
-        if gain and pl.params.damping == 0.0:
-            text += (
-                ": the undamped cables chatter between slack and taut (at the light tip "
-                "nodes and where the web goes slack) and the explicit scheme gains energy at "
-                f"the switches; set damping to {defaults(pl.params.deployment)['damping']:g}, "
-                "the default (0.01 is not enough once arms swing slack; docs/fe.md, "
-                '"Numerical error")'
-            )
+        if gain and pl.params.damping < CHATTER_DAMPING:
+            text += ": " + chatter_cause(pl.params.damping)
         elif gain:
             text += ": the scheme gains energy; try a smaller cfl or more damping"
         else:
