@@ -130,12 +130,25 @@ def test_chatter_and_the_result_says_so():
 
 
 def test_undamped_chatter_warning_names_cause_and_remedy():
-    """The warning's text for an undamped run whose balance still drifts past the threshold.
-    No such run is known (the uncontrolled arms at cfl 0.95 and 0.99 keep 1e-7 for 20 s, the
-    undamped web at w = 5 m 2e-5 for 10 s); should one appear, it names what the correction
-    leaves out, and the same remedies."""
-    from spinweb.core.fe.solver import chatter_cause
+    """The warning of an undamped run whose balance still passes the threshold (the
+    uncontrolled arms over minutes after their wind-back, 40 elements: -2.3 % in 150 s at
+    cfl 0.8, -0.4 % at 0.4; docs/fe.md, "Chatter"), on a balance series of either sign: the
+    cause (the slack/taut switches under the explicit step, what the correction leaves out)
+    and the remedy; for a gain also damping >= 0.05, which does not help a loss."""
+    from types import SimpleNamespace
 
-    text = chatter_cause(0.0)
-    assert "switch correction" in text and "does not cover" in text
-    assert f"set damping >= {CHATTER_DAMPING:g}" in text and f"cfl <= {CHATTER_CFL:g}" in text
+    from spinweb.core.fe.solver import _balance_warnings
+
+    t = np.linspace(0.0, 150.0, 151)
+    zero = np.zeros_like(t)
+    for sign in (1.0, -1.0):
+        eb = sign * 0.025 * t / 150.0
+        series = {"t": t, "energy_balance": eb, "momentum_balance": zero}
+        series |= {"kinetic_energy": zero + 300.0, "strain_energy": zero, "energy_hub": zero}
+        pl = SimpleNamespace(params=SimpleNamespace(damping=0.0))
+        (w,) = _balance_warnings(pl, series, {})  # type: ignore[arg-type]
+        assert w.startswith("numerical error: the energy balance") and "from t = 61 s" in w
+        assert "switch within a time step" in w and "switch correction" in w
+        assert "elements with a node on the hub" in w and f"cfl <= {CHATTER_CFL:g}" in w
+        assert (f"damping >= {CHATTER_DAMPING:g}" in w) == (sign > 0)
+        assert ("chatter" in w) == (sign > 0) and ("loses energy" in w) == (sign < 0)

@@ -32,8 +32,9 @@ SCHEDULED_CHECK = 0.05  # [s] the scheduled law's switch is checked at least thi
 ENERGY_BLOWUP = 1.5  # fail when K + U exceeds this times (initial energy + sum |M w| dt)
 DEPLOYED_FRACTION = 0.95
 # A result warns when its energy or angular-momentum balance (docs/fe.md, "Numerical error")
-# exceeds this share of its scale. 1 %: the undamped chatter passes it within seconds (the
-# uncontrolled arms at 8 s, long before the instability verdict's 50 %, ENERGY_BLOWUP), the
+# exceeds this share of its scale. 1 %: the chatter (a damping too light, or the undamped step
+# without its switch correction) passes it within seconds (the uncontrolled arms at 8 s, long
+# before the instability verdict's 50 %, ENERGY_BLOWUP; corrected, they keep 1e-7), the
 # angular momentum never comes near it (rounding, 1e-9); the damped web at cfl 0.8 reaches
 # 1-3 % while it is slack (the scheme's loss at the slack/taut switches), and says so.
 BALANCE_WARNING = 0.01
@@ -686,23 +687,32 @@ CHATTER_DAMPING = 0.05
 CHATTER_CFL = 0.4
 
 
-def chatter_cause(damping: float) -> str:
-    """The cause and the remedy of an energy gain at ``damping`` below ``CHATTER_DAMPING``
-    (the text of the balance warning after its numbers)."""
+def chatter_cause(damping: float, gain: bool = True) -> str:
+    """The cause and the remedy of an energy balance beyond ``BALANCE_WARNING`` that comes from
+    the slack/taut switches (docs/fe.md, "Chatter"): a gain at ``damping`` below
+    ``CHATTER_DAMPING`` (the chatter), or (``gain`` false) a loss of an undamped run."""
+    impact = (
+        "a switch within a time step is an impact that the explicit (central-difference) step "
+        "gets wrong"
+    )
     if damping == 0.0:
         where = (
-            'the undamped run\'s switch correction (docs/fe.md, "Chatter") does not cover '
-            "them all (elements with a node on the hub, switches it cannot take the energy out "
-            "of)"
+            'the undamped step\'s switch correction (docs/fe.md, "Chatter") does not cover them '
+            "all (elements with a node on the hub, switches it cannot take the energy out of)"
         )
     else:
         where = (
             f"the damping {damping:g} is too light to take it out (the switch correction is "
             "for undamped runs, damping 0)"
         )
+    if not gain:
+        return (
+            f"the scheme loses energy at the cables' switches between slack and taut: {impact}, "
+            f"and {where}; set cfl <= {CHATTER_CFL:g} (the uncontrolled arms over 150 s: "
+            "-2.3 % at cfl 0.8, -0.4 % at 0.4)"
+        )
     return (
-        "the cables chatter between slack and taut: a switch within a time step is an impact "
-        "that the explicit (central-difference) step gets wrong, with a net energy gain, and "
+        f"the cables chatter between slack and taut: {impact}, with a net energy gain, and "
         f"{where}; set damping >= {CHATTER_DAMPING:g} (the default is {DEFAULT_DAMPING:g}) or "
         f"cfl <= {CHATTER_CFL:g}"
     )
@@ -725,6 +735,8 @@ def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any
         )
         if gain and pl.params.damping < CHATTER_DAMPING:
             text += ": " + chatter_cause(pl.params.damping)
+        elif pl.params.damping == 0.0:
+            text += ": " + chatter_cause(0.0, gain=False)
         elif gain:
             text += ": the scheme gains energy; try a smaller cfl or more damping"
         else:
