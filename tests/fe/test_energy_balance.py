@@ -133,7 +133,7 @@ def test_undamped_chatter_warning_names_cause_and_remedy():
     """The warning of an undamped run whose balance still passes the threshold (the
     uncontrolled arms over minutes after their wind-back, 40 elements: -2.3 % in 150 s at
     cfl 0.8, -0.4 % at 0.4; docs/fe.md, "Chatter"), on a balance series of either sign: the
-    cause (the slack/taut switches under the explicit step, what the correction leaves out)
+    cause (the slack/taut switches under the explicit step, the residual the correction leaves)
     and the remedy; for a gain also damping >= 0.05, which does not help a loss."""
     from types import SimpleNamespace
 
@@ -149,6 +149,6 @@ def test_undamped_chatter_warning_names_cause_and_remedy():
         (w,) = _balance_warnings(pl, series, {})  # type: ignore[arg-type]
         assert w.startswith("numerical error: the energy balance") and "from t = 61 s" in w
         assert "switch within a time step" in w and "switch correction" in w
-        assert "elements with a node on the hub" in w and f"cfl <= {CHATTER_CFL:g}" in w
+        assert "residual per switch" in w and f"cfl <= {CHATTER_CFL:g}" in w
         assert (f"damping >= {CHATTER_DAMPING:g}" in w) == (sign > 0)
         assert ("chatter" in w) == (sign > 0) and ("loses energy" in w) == (sign < 0)

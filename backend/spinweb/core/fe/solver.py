@@ -697,8 +697,8 @@ def chatter_cause(damping: float, gain: bool = True) -> str:
     )
     if damping == 0.0:
         where = (
-            'the undamped step\'s switch correction (docs/fe.md, "Chatter") does not cover them '
-            "all (elements with a node on the hub, switches it cannot take the energy out of)"
+            'the undamped step\'s switch correction (docs/fe.md, "Chatter") leaves a small '
+            "residual per switch, which adds up over millions of switches"
         )
     else:
         where = (
