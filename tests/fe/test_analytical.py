@@ -75,8 +75,9 @@ def _gaps(r, case, t_max):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(PAPER_ARMS))
 def test_default_arms_requests_succeed(default_arms, case):
-    """With the defaults every arms case runs to t_end (undamped, they failed with an
-    instability at 27.5 s, 52 s and 3-5 s), keeps L to rounding and its energy balance
+    """With the defaults every arms case runs to t_end (undamped, before the switch
+    correction, they failed with an instability at 27.5 s, 52 s and 3-5 s), keeps L to
+    rounding and its energy balance
     within the warning threshold (1 %)."""
     r = default_arms[case]
     assert r.status == "succeeded", r.message
