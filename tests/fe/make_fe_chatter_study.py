@@ -21,9 +21,10 @@ Experiments: the attribution of the gain, the gain per switch against the switch
 within the step (and the same for one mass bouncing on a one-sided spring), the step size
 (cfl), the number of elements, the start (coiled or straight), the mass distribution (point
 mass, uniform, heavy tip), without and with the correction; then the corrected undamped runs
-against the damped ones and the analytical model. About 5 min on 2 cores; results are cached
-in tests/artifacts/fe_chatter_study (delete it to recompute). Prints the tables quoted in
-docs/fe.md and writes docs/img/fe_chatter.png when matplotlib is installed.
+against the damped ones and the analytical model ("without the correction" there: a damping
+of 1e-300, which takes the kernel's damped path). About 20 min on 2 shared cores; results
+are cached in tests/artifacts/fe_chatter_study (delete it to recompute). Prints the tables
+quoted in docs/fe.md and writes docs/img/fe_chatter.png when matplotlib is installed.
 """
 
 from __future__ import annotations
