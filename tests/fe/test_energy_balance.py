@@ -11,7 +11,7 @@ import pytest
 from fe_cases import DROOP, PI_10, UNDAMPED, paper_system, uncontrolled_arms
 
 from spinweb.core.fe import FREE, SERIES_UNITS, TIED, Model, run
-from spinweb.core.fe.solver import BALANCE_WARNING
+from spinweb.core.fe.solver import BALANCE_WARNING, CHATTER_CFL, CHATTER_DAMPING
 
 
 def _thrown_node(v0, J=2.0, omega_0=1.0, t_end=1.0):
@@ -106,18 +106,49 @@ def test_balance_fields_units_and_scales():
     assert "energy_balance [1]" in r.to_csv().splitlines()[0].split(",")
 
 
-def test_undamped_arms_chatter_and_the_result_says_so():
-    """Undamped, the arms' cables chatter between slack and taut and the scheme gains energy
-    (docs/fe.md, "Chatter"): the result warns with the time, the cause and the remedy, long
-    before the instability verdict. Damped as by default, the same run has no such warning."""
+def test_chatter_and_the_result_says_so():
+    """A damping too light to act (1e-6) leaves the arms' slack/taut chatter in: the scheme
+    gains energy at the switches (docs/fe.md, "Chatter") and the result warns with the time,
+    the cause and the remedy, long before the instability verdict. Undamped (0), the switch
+    correction keeps the energy, and damped as by default there is no chatter: no warning."""
     p = uncontrolled_arms(simulation={"t_end": 20.0, "samples": 201, "omega_0": PI_10})
+    light = run({**p, **UNDAMPED, "damping": 1e-6})
+    assert light.status == "succeeded"  # not yet a blow-up ...
+    assert light.summary["energy_balance_max"] > 10 * BALANCE_WARNING  # ... but a gain
+    (w,) = [w for w in light.warnings if w.startswith("numerical error: the energy balance")]
+    assert "from t = " in w and "chatter between slack and taut" in w
+    assert "the damping 1e-06 is too light" in w
+    assert f"set damping >= {CHATTER_DAMPING:g}" in w and f"cfl <= {CHATTER_CFL:g}" in w
     bare = run({**p, **UNDAMPED})
-    assert bare.status == "succeeded"  # not yet a blow-up ...
-    assert bare.summary["energy_balance_max"] > BALANCE_WARNING  # ... but a numerical gain
-    (w,) = [w for w in bare.warnings if w.startswith("numerical error: the energy balance")]
-    assert "chatter" in w and "set damping" in w and "from t = " in w
     damped = run(p)
+    assert bare.summary["energy_balance_max"] < 1e-6
     assert damped.summary["energy_balance_max"] < BALANCE_WARNING
-    assert not any(w.startswith("numerical error") for w in damped.warnings)
     for r in (bare, damped):
+        assert not any(w.startswith("numerical error") for w in r.warnings)
+    for r in (light, bare, damped):
         assert r.summary["momentum_balance_max"] < 1e-9
+
+
+def test_undamped_chatter_warning_names_cause_and_remedy():
+    """The warning of an undamped run whose balance still passes the threshold (the
+    uncontrolled arms over minutes after their wind-back, 40 elements: -2.3 % in 150 s at
+    cfl 0.8, -0.4 % at 0.4; docs/fe.md, "Chatter"), on a balance series of either sign: the
+    cause (the slack/taut switches under the explicit step, the residual the correction leaves)
+    and the remedy; for a gain also damping >= 0.05, which does not help a loss."""
+    from types import SimpleNamespace
+
+    from spinweb.core.fe.solver import _balance_warnings
+
+    t = np.linspace(0.0, 150.0, 151)
+    zero = np.zeros_like(t)
+    for sign in (1.0, -1.0):
+        eb = sign * 0.025 * t / 150.0
+        series = {"t": t, "energy_balance": eb, "momentum_balance": zero}
+        series |= {"kinetic_energy": zero + 300.0, "strain_energy": zero, "energy_hub": zero}
+        pl = SimpleNamespace(params=SimpleNamespace(damping=0.0))
+        (w,) = _balance_warnings(pl, series, {})  # type: ignore[arg-type]
+        assert w.startswith("numerical error: the energy balance") and "from t = 61 s" in w
+        assert "switch within a time step" in w and "switch correction" in w
+        assert "residual per switch" in w and f"cfl <= {CHATTER_CFL:g}" in w
+        assert (f"damping >= {CHATTER_DAMPING:g}" in w) == (sign > 0)
+        assert ("chatter" in w) == (sign > 0) and ("loses energy" in w) == (sign < 0)

@@ -21,7 +21,7 @@ from ..timegrid import output_grid
 from . import kernels as K
 from .fold import build_model, initial_velocity
 from .mesh import CONTACT, FREE, GRIP, SLIP, TIED, Model
-from .params import FEParams, defaults
+from .params import DEFAULT_DAMPING, FEParams
 from .results import SERIES_UNITS, FEResult, Snapshots
 
 Progress = Callable[[float, str], None]
@@ -32,8 +32,9 @@ SCHEDULED_CHECK = 0.05  # [s] the scheduled law's switch is checked at least thi
 ENERGY_BLOWUP = 1.5  # fail when K + U exceeds this times (initial energy + sum |M w| dt)
 DEPLOYED_FRACTION = 0.95
 # A result warns when its energy or angular-momentum balance (docs/fe.md, "Numerical error")
-# exceeds this share of its scale. 1 %: the undamped chatter passes it within seconds (the
-# uncontrolled arms at 8 s, long before the instability verdict's 50 %, ENERGY_BLOWUP), the
+# exceeds this share of its scale. 1 %: the chatter (a damping too light, or the undamped step
+# without its switch correction) passes it within seconds (the uncontrolled arms at 8 s, long
+# before the instability verdict's 50 %, ENERGY_BLOWUP; corrected, they keep 1e-7), the
 # angular momentum never comes near it (rounding, 1e-9); the damped web at cfl 0.8 reaches
 # 1-3 % while it is slack (the scheme's loss at the slack/taut switches), and says so.
 BALANCE_WARNING = 0.01
@@ -691,6 +692,44 @@ def _warnings(
     return out
 
 
+# Chatter (docs/fe.md, "Chatter"): the least cable damping that takes the slack/taut switches'
+# energy gain out of a damped run, and the step that keeps it below BALANCE_WARNING without
+# damping (the uncontrolled arms at cfl 0.4: 3e-5 in 30 s)
+CHATTER_DAMPING = 0.05
+CHATTER_CFL = 0.4
+
+
+def chatter_cause(damping: float, gain: bool = True) -> str:
+    """The cause and the remedy of an energy balance beyond ``BALANCE_WARNING`` that comes from
+    the slack/taut switches (docs/fe.md, "Chatter"): a gain at ``damping`` below
+    ``CHATTER_DAMPING`` (the chatter), or (``gain`` false) a loss of an undamped run."""
+    impact = (
+        "a switch within a time step is an impact that the explicit (central-difference) step "
+        "gets wrong"
+    )
+    if damping == 0.0:
+        where = (
+            'the undamped step\'s switch correction (docs/fe.md, "Chatter") leaves a small '
+            "residual per switch, which adds up over millions of switches"
+        )
+    else:
+        where = (
+            f"the damping {damping:g} is too light to take it out (the switch correction is "
+            "for undamped runs, damping 0)"
+        )
+    if not gain:
+        return (
+            f"the scheme loses energy at the cables' switches between slack and taut: {impact}, "
+            f"and {where}; set cfl <= {CHATTER_CFL:g} (the uncontrolled arms over 150 s: "
+            "-2.3 % at cfl 0.8, -0.4 % at 0.4)"
+        )
+    return (
+        f"the cables chatter between slack and taut: {impact}, with a net energy gain, and "
+        f"{where}; set damping >= {CHATTER_DAMPING:g} (the default is {DEFAULT_DAMPING:g}) or "
+        f"cfl <= {CHATTER_CFL:g}"
+    )
+
+
 def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any]) -> list[str]:
     """Warnings for an energy or angular-momentum balance beyond ``BALANCE_WARNING``."""
     out: list[str] = []
@@ -706,14 +745,10 @@ def _balance_warnings(pl: Plan, s: dict[str, np.ndarray], summary: dict[str, Any
             f"{BALANCE_WARNING:.0%} of its scale (initial energy + integral of |M w| dt) from "
             f"t = {t[over[0]]:.4g} s, up to {eb[i]:+.2%} of {scale:.4g} J at t = {t[i]:.4g} s"
         )
-        if gain and pl.params.damping == 0.0:
-            text += (
-                ": the undamped cables chatter between slack and taut (at the light tip "
-                "nodes and where the web goes slack) and the explicit scheme gains energy at "
-                f"the switches; set damping to {defaults(pl.params.deployment)['damping']:g}, "
-                "the default (0.01 is not enough once arms swing slack; docs/fe.md, "
-                '"Numerical error")'
-            )
+        if gain and pl.params.damping < CHATTER_DAMPING:
+            text += ": " + chatter_cause(pl.params.damping)
+        elif pl.params.damping == 0.0:
+            text += ": " + chatter_cause(0.0, gain=False)
         elif gain:
             text += ": the scheme gains energy; try a smaller cfl or more damping"
         else:
