@@ -90,8 +90,9 @@ def test_defaults():
     assert set(D) == {
         "simulation", "deployment", "mesh_width", "cable", "damping", "mass_damping",
         "contact_friction", "cfl", "snapshots", "arm_elements", "hold_factor",
-        "coil_prestrain", "initial_state", "fold",
+        "coil_prestrain", "initial_state", "fold", "stiffness_scale", "threads",
     }  # fmt: skip
+    assert (p.stiffness_scale, p.threads) == (1.0, 1)
     with pytest.raises(InvalidInput) as err:
         defaults("three_step")
     assert err.value.field == "deployment"

@@ -165,6 +165,19 @@ class FERequest(RequestModel):
     fold: Literal["accordion", "flat"] = Field(
         _D["fold"], description="Web fold across the arms: 'accordion' or 'flat' [-]."
     )
+    stiffness_scale: Number = Field(
+        _D["stiffness_scale"],
+        **_range("stiffness_scale"),
+        description=f"Factor on the cables' axial stiffness E A [-], {_fe.MIN_STIFFNESS_SCALE:g} "
+        "to 1: the time step grows as 1/sqrt(stiffness_scale); the result reports strain_max "
+        "and warns above 1 % (docs/fe.md, 'Reduced stiffness').",
+    )
+    threads: Integer = Field(
+        _D["threads"],
+        **_range("threads"),
+        description=f"Threads of the FE kernel [-], 1 to {_fe.MAX_THREADS}; 1: the serial "
+        "kernel (the job workers run one job per core).",
+    )
 
     @model_validator(mode="before")
     @classmethod

@@ -184,7 +184,7 @@ def web_model(p: FEParams) -> Model:
             chain_arm.append(arm)
             chain_angle.append(theta)
 
-    ea = np.full(E_count, p.youngs_modulus * area)
+    ea = np.full(E_count, p.stiffness_scale * p.youngs_modulus * area)
     rest = np.full(E_count, w)
     info = {
         "tie_ring": float(k),
@@ -248,7 +248,7 @@ def arms_model(p: FEParams) -> Model:
     flag = np.zeros(P, dtype=np.int8)
     elements = np.zeros((n * ne, 2), dtype=np.int32)
     element_mass = np.tile(gamma * hl, n)
-    ea = np.tile(p.youngs_modulus * gamma / p.density, n)
+    ea = np.tile(p.stiffness_scale * p.youngs_modulus * gamma / p.density, n)
     rest = np.full(n * ne, hl)
     delta = 2.0 * math.asin(hl * (1.0 + p.coil_prestrain) / (2.0 * r_h))
     chains = []

@@ -43,6 +43,13 @@ DEFAULT_DAMPING = 0.05  # stiffness-proportional, fraction of critical at the to
 DEFAULT_MASS_DAMPING = 0.02  # [1/s] the web's slow motion (5 % of critical at 0.2 rad/s)
 DEFAULT_MASS_DAMPING_ARMS = 0.0  # it would damp the arms' own deployment (radial) motion
 DEFAULT_CONTACT_FRICTION = 0.3  # Coulomb, fibre on metal; 0.1-1 give the same deployment
+# Reduced axial stiffness E A (docs/fe.md, "Reduced stiffness"): the stable step grows as
+# 1 / sqrt(scale); below 1e-4 the strains of the paper's deployments pass the 1 % at which
+# the result warns (solver.STRAIN_WARNING), and the step reaches the output interval.
+MIN_STIFFNESS_SCALE = 1e-4
+DEFAULT_STIFFNESS_SCALE = 1.0
+# threads of one FE run's kernel (1: the serial kernel; docs/fe.md, "Threads")
+MAX_THREADS = 256
 
 #: The range of each scalar FE input: the request model (``spinweb.schemas.fe``) and
 #: :meth:`FEParams.from_dict` both read it.
@@ -62,6 +69,8 @@ LIMITS: dict[str, Limit] = {
     "arm_elements": Limit(ge=2, le=MAX_ARM_ELEMENTS, integer=True),
     "hold_factor": Limit(ge=0.0, le=1e6),
     "coil_prestrain": Limit(ge=0.0, le=0.01),
+    "stiffness_scale": Limit(ge=MIN_STIFFNESS_SCALE, le=1.0),
+    "threads": Limit(ge=1, le=MAX_THREADS, integer=True),
 }
 
 _TOP_KEYS = {
@@ -83,6 +92,8 @@ _TOP_KEYS = {
     "coil_prestrain",
     "initial_state",
     "fold",
+    "stiffness_scale",
+    "threads",
 }
 _SIM_KEYS = {"t_end", "omega_0", "initial_length", "samples"}
 _CABLE_KEYS = {"youngs_modulus", "density"}
@@ -99,6 +110,7 @@ def defaults(deployment: str = "one_step") -> dict[str, Any]:
     arms-only model has no mass damping, which would damp the arms' radial motion itself.
     ``contact_friction`` ``None`` is the paper's sticking contact; ``damping`` 0,
     ``mass_damping`` 0 and ``contact_friction`` ``None`` the undamped, frictionless model.
+    ``stiffness_scale`` 1 is the cable's own E A; ``threads`` 1 the serial kernel.
     """
     if deployment not in DEPLOYMENTS:
         raise InvalidInput("deployment", f"must be one of {', '.join(DEPLOYMENTS)}")
@@ -117,6 +129,8 @@ def defaults(deployment: str = "one_step") -> dict[str, Any]:
         "coil_prestrain": 0.0,
         "initial_state": "folded",
         "fold": "accordion",
+        "stiffness_scale": DEFAULT_STIFFNESS_SCALE,
+        "threads": 1,
     }
 
 
@@ -211,6 +225,14 @@ class FEParams:
     initial_state : {"folded", "deployed"}
         ``deployed`` starts from the flat square (web) or straight radial arms, spinning
         rigidly: a verification state, not a deployment.
+    stiffness_scale : float
+        Factor on the cables' axial stiffness ``E A`` (``MIN_STIFFNESS_SCALE`` to 1, default
+        1): the stable time step grows as ``1 / sqrt(stiffness_scale)``; the result reports
+        the largest strain (``strain_max``) and warns above ``STRAIN_WARNING`` (docs/fe.md,
+        "Reduced stiffness").
+    threads : int
+        Threads of the kernel (1: the serial kernel, default; more: the parallel kernel,
+        the same arithmetic up to the order of the sums; docs/fe.md, "Threads").
     """
 
     # no field defaults here: from_dict fills every optional field from defaults(), the one
@@ -236,6 +258,8 @@ class FEParams:
     coil_prestrain: float
     initial_state: str
     fold: str
+    stiffness_scale: float
+    threads: int
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @classmethod
@@ -340,6 +364,8 @@ class FEParams:
         arm_elements = _check_int("arm_elements", p.get("arm_elements"), D["arm_elements"])
         hold = _check("hold_factor", p.get("hold_factor"), D["hold_factor"])
         pre = _check("coil_prestrain", p.get("coil_prestrain"), D["coil_prestrain"])
+        scale = _check("stiffness_scale", p.get("stiffness_scale"), D["stiffness_scale"])
+        threads = _check_int("threads", p.get("threads"), D["threads"])
         return cls(
             system=system,
             control=control,
@@ -362,6 +388,8 @@ class FEParams:
             coil_prestrain=pre,
             initial_state=initial_state,
             fold=fold,
+            stiffness_scale=scale,
+            threads=threads,
             warnings=tuple(notes),
         )
 
@@ -403,4 +431,6 @@ class FEParams:
             "coil_prestrain": self.coil_prestrain,
             "initial_state": self.initial_state,
             "fold": self.fold,
+            "stiffness_scale": self.stiffness_scale,
+            "threads": self.threads,
         }

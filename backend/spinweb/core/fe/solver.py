@@ -37,6 +37,11 @@ DEPLOYED_FRACTION = 0.95
 # angular momentum never comes near it (rounding, 1e-9); the damped web at cfl 0.8 reaches
 # 1-3 % while it is slack (the scheme's loss at the slack/taut switches), and says so.
 BALANCE_WARNING = 0.01
+# A result warns when a cable's strain exceeds this (at the output samples). 1 %: the
+# arms' and the web's length grow by their strain, so 1 % is the tolerance of the figures
+# that docs/fe.md's reduced-stiffness study holds them to (t_deployed, the corner radius); the
+# paper's full-stiffness deployments stay below 1e-4, Zylon breaks near 3.5 %.
+STRAIN_WARNING = 0.01
 # the default model on the reference machine: 6.1 ns for the example's, x 1.15 for the damping
 # passes with their bookkeeping, some more for a taut web (docs/benchmarks.md, "FE")
 NS_PER_ELEMENT_STEP = 7.5
@@ -127,6 +132,7 @@ class _State:
             else np.zeros(1)
         )
         self.tension = np.zeros(self.elem.shape[0])
+        self.strain_per_tension = 1.0 / (self.kel * self.l0)  # [1/N]: strain = N / (E A)
         # each cable's damping force of the last step (the kernel's dissipation accounting)
         self.fdprev = np.zeros(self.elem.shape[0])
         self.fric = np.zeros((self.x.shape[0], 2))  # friction force on sliding nodes (scratch)
@@ -341,10 +347,16 @@ def run(
 
     E0 = math.nan
     L0 = math.nan
+    strain = {"strain_max": 0.0, "t_strain_max": 0.0}
 
     def sample(k: int) -> str | None:
         nonlocal E0, L0
         d = st.diagnostics(hub, pl.dt)
+        if st.tension.size:
+            eps = float(np.max(st.tension * st.strain_per_tension))
+            if eps > strain["strain_max"]:
+                strain["strain_max"] = eps
+                strain["t_strain_max"] = float(t_grid[k])
         x, ve, flag = full_state()
         if not (np.isfinite(d).all() and np.isfinite(x).all()):
             return f"instability at t = {t_grid[k]:.6g} s: non-finite node positions or velocities"
@@ -471,6 +483,7 @@ def run(
     keep = last + 1
     series = {name: arr[:keep].copy() for name, arr in S.items()}
     summary = _summary(pl, series, hub, wall, kernel_time, step)
+    summary.update(strain)
     warnings.extend(_warnings(pl, series, summary, status))
     if status != "succeeded":
         message += f" Series kept up to t = {series['t'][-1]:.6g} s."
@@ -623,6 +636,8 @@ def _summary(
         "time_step": pl.dt,
         "stable_time_step": pl.dt_stable,
         "cfl": p.cfl,
+        "stiffness_scale": p.stiffness_scale,
+        "threads": p.threads,
         "steps": steps,
         "release_step": pl.release_step,
         "tie_ring": m.info.get("tie_ring"),
@@ -663,6 +678,18 @@ def _warnings(
     if summary["hub_reversed"]:
         out.append(f"hub reversal: omega_h changes sign at t = {summary['t_hub_reversal']:.4g} s")
     out.extend(_balance_warnings(pl, s, summary))
+    if summary.get("strain_max", 0.0) > STRAIN_WARNING:
+        out.append(
+            f"large strain: a cable reaches {summary['strain_max']:.3g} at "
+            f"t = {summary['t_strain_max']:.4g} s, above {STRAIN_WARNING:.0%}"
+            + (
+                f" (stiffness_scale = {pl.params.stiffness_scale:g}: the reduced stiffness "
+                "lengthens the web; use a larger stiffness_scale, docs/fe.md, "
+                '"Reduced stiffness")'
+                if pl.params.stiffness_scale < 1.0
+                else ""
+            )
+        )
     ring = 8 * int(summary["tie_ring"] or 1)
     if pl.params.deployment != "arms" and summary["nodes_wound_back"] > ring:
         out.append(
