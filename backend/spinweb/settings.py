@@ -28,6 +28,7 @@ variable                   meaning (default)
 ``SPINWEB_MAX_RESULT_BYTES`` largest stored job result (268435456); larger: the job fails
 ``SPINWEB_JOB_THREADS``      threads of a sizing or fe_ensemble job (cores / SPINWEB_WORKERS, >= 1)
 ``SPINWEB_QUEUE_POLL_INTERVAL`` longest wait [s] of an idle worker between queue polls (1)
+``SPINWEB_FE_THREADS``       threads of one FE run when its request does not set ``threads`` (1)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -154,6 +155,14 @@ class Settings(BaseSettings):
         ge=1,
         description="Threads of one sizing or fe_ensemble job [-]; unset: cores / SPINWEB_WORKERS, "
         "at least 1.",
+    )
+    fe_threads: int = Field(
+        1,
+        ge=1,
+        le=256,
+        description="Threads of one FE run's kernel when the request does not set `threads` "
+        "[-]; 1: the serial kernel (the job workers run one job per core; docs/fe.md, "
+        "'Threads').",
     )
     queue_poll_interval: float = Field(
         1.0,

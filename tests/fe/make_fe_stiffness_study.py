@@ -91,7 +91,7 @@ def arms_case(case: str, scale: float) -> dict:
             "system": paper_system(web_mass=wm),
             "control": ctrl,
             "deployment": "arms",
-            "simulation": {"t_end": window, "samples": int(round(window * 10)) + 1},
+            "simulation": {"t_end": window, "samples": round(window * 10) + 1},
             "snapshots": 0,
             "stiffness_scale": scale,
         }

@@ -71,7 +71,8 @@ def test_strain_max_is_the_largest_cable_strain():
 def test_large_strain_warns():
     """The softest cable (1e-4) strains the spinning arms by a few per cent: the result says
     so; the full stiffness (strain ~ 1e-5) does not warn."""
-    soft = run(_arms(MIN_STIFFNESS_SCALE, simulation={"t_end": 2.0, "samples": 21, "omega_0": PI_10}))
+    sim = {"t_end": 2.0, "samples": 21, "omega_0": PI_10}
+    soft = run(_arms(MIN_STIFFNESS_SCALE, simulation=sim))
     assert soft.summary["strain_max"] > STRAIN_WARNING
     assert any(w.startswith("large strain") and "stiffness_scale" in w for w in soft.warnings)
     full = run(_arms(1.0, simulation={"t_end": 0.5, "samples": 6, "omega_0": PI_10}))

@@ -9,6 +9,7 @@ from spinweb.core import fe as core_fe
 from spinweb.core.fe import EnsembleResult, FEParams, FEResult
 from spinweb.schemas.errors import Loc, RequestInvalid, error
 from spinweb.schemas.fe import FEEnsembleRequest, FERequest
+from spinweb.settings import get_settings
 
 from .errors import reported
 
@@ -16,9 +17,11 @@ from .errors import reported
 def fe_params(req: FERequest, prefix: Loc = ()) -> FEParams:
     """The core's :class:`FEParams` of a validated request: the rules across fields (an even
     number of cells, four arms for a web, ``release_time`` before ``t_end``) checked by the
-    core, errors under ``prefix``."""
+    core, errors under ``prefix``. ``threads`` left out: ``SPINWEB_FE_THREADS``."""
+    params = req.to_params()
+    params.setdefault("threads", get_settings().fe_threads)  # SPINWEB_FE_THREADS
     with reported(prefix):
-        return FEParams.from_dict(req.to_params())
+        return FEParams.from_dict(params)
 
 
 def estimate_fe(

@@ -409,6 +409,7 @@ def run(
         return None
 
     snap_set = set(int(i) for i in snap_idx)
+    kernel = _Kernel(kernel_threads(p.threads, beta))
     status = "succeeded"
     message = "The run reached t_end."
     last = 0
@@ -429,7 +430,8 @@ def run(
                 if held and pl.release_step is not None and step < pl.release_step:
                     nsteps = min(nsteps, pl.release_step - step)
                 tk = time.perf_counter()
-                done = K.advance_jit(  # type: ignore[call-arg]  # numba Dispatcher
+                done = kernel.advance(
+                    st,
                     *st.kernel_arrays(),
                     beta,
                     st.force,
@@ -515,6 +517,33 @@ def run(
         inputs=p.as_dict(),
         final_state=final_state,
     )
+
+
+def kernel_threads(threads: int, beta: float) -> int:
+    """Threads the run's kernel uses: ``threads`` for a damped run, 1 (the serial kernel)
+    undamped, whose slack/taut switch correction stays serial (docs/fe.md, "Threads")."""
+    return threads if beta > 0.0 else 1
+
+
+class _Kernel:
+    """The step kernel of a run: :func:`~spinweb.core.fe.kernels.advance_jit` on one thread,
+    :class:`~spinweb.core.fe.parallel.ParallelStepper` on several (one per state: the held
+    model of a two-step run has its own nodes)."""
+
+    def __init__(self, threads: int) -> None:
+        self.threads = threads
+        self._stepper: Any = None
+        self._state: _State | None = None
+
+    def advance(self, st: _State, *args: Any) -> int:
+        if self.threads <= 1:
+            return int(K.advance_jit(*args))
+        if self._state is not st:
+            from .parallel import ParallelStepper
+
+            self._stepper = ParallelStepper(st.elem, st.x.shape[0], self.threads)
+            self._state = st
+        return int(self._stepper.advance(*args))
 
 
 def _half_step_start(st: _State, hub: np.ndarray, control: Control, dt: float, beta: float) -> None:

@@ -1,0 +1,149 @@
+"""The FE step on several threads (docs/fe.md, "Threads") computes what the serial kernel
+computes, to rounding: the same state after a few hundred steps of the paper's web (with
+contact, friction, mass and cable damping, the default model) and of the arms, on 2 and 3
+threads. Over long runs the chaotic web's two runs drift apart from their rounding, as any two
+orders of a sum would; that is not tested. About 5 s (mostly the first compilation)."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from fe_cases import DROOP, paper_system
+
+from spinweb.core.fe import kernels as K
+from spinweb.core.fe import run
+from spinweb.core.fe import solver as S
+from spinweb.core.fe.fold import initial_velocity
+from spinweb.core.fe.parallel import ParallelStepper, Partition, split_nodes
+
+WEB = {"system": paper_system(), "control": DROOP, "deployment": "one_step"}
+ARMS = {"system": paper_system(), "control": DROOP, "deployment": "arms"}
+
+
+def _start(req: dict):
+    """The run's state after the half-step start, as :func:`solver.run` makes it."""
+    pl = S.plan(req)
+    p, m = pl.params, pl.model
+    st = S._State(m, m.x, initial_velocity(m, p.omega_0), m.flag)
+    hub = np.zeros(K.H_SIZE)
+    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = hub[K.H_OMEGA0] = p.omega_0
+    hub[K.H_J] = m.hub_inertia
+    beta = 2.0 * p.damping / m.omega_max()
+    S._half_step_start(st, hub, p.control, pl.dt, beta)
+    return pl, st, hub, beta
+
+
+def _args(pl, st, hub, beta, nsteps: int, t0: float) -> tuple:
+    p = pl.params
+    return (
+        *st.kernel_arrays(),
+        beta,
+        st.force,
+        hub,
+        p.control.pack(),
+        pl.dt,
+        nsteps,
+        pl.model.hub_radius,
+        p.hold_factor,
+        p.mass_damping,
+        p.friction_coefficient,
+        t0,
+        st.fdprev,
+        st.fric,
+    )
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300))
+
+
+@pytest.mark.parametrize(("req", "threads"), [(WEB, 2), (ARMS, 2), (ARMS, 3)])
+def test_parallel_step_is_the_serial_step(req, threads):
+    """400 steps in two chunks (the state carried between calls as in a run): positions,
+    velocities, contact flags and the hub's angle, rate, work and impulse agree with the
+    serial kernel to rounding; the energy booked by each mechanism to rounding of the energy
+    scale (a cable at its rest length, as the fold's are, may be booked slack in one run and
+    taut in the other)."""
+    serial = _start(req)
+    par = copy.deepcopy(serial)
+    pl, st, hub, _ = serial
+    stepper = ParallelStepper(par[1].elem, par[1].x.shape[0], threads)
+    t0 = 0.0
+    for n in (150, 250):
+        assert K.advance_jit(*_args(*serial, n, t0)) == n
+        assert stepper.advance(*_args(*par, n, t0)) == n
+        t0 += n * pl.dt
+    pst, phub = par[1], par[2]
+    assert _rel(st.x, pst.x) < 1e-12
+    assert _rel(st.v, pst.v) < 1e-9
+    assert _rel(st.vprev, pst.vprev) < 1e-9
+    np.testing.assert_array_equal(st.flag, pst.flag)
+    assert not pst.force.any()  # zero on exit, as the serial kernel leaves it
+    for h in (K.H_THETA, K.H_OMEGA, K.H_OMEGA_PREV):
+        assert phub[h] == pytest.approx(hub[h], rel=1e-10, abs=1e-14)
+    for h in (K.H_WORK, K.H_WORK_ABS, K.H_IMPULSE, K.H_IMPULSE_ABS, K.H_TORQUE):
+        assert phub[h] == pytest.approx(hub[h], rel=1e-7)
+    for h in (K.H_CAPTURES, K.H_RELEASES, K.H_JOINING):
+        assert phub[h] == hub[h]
+    d = st.diagnostics(hub, pl.dt)
+    scale = float(d[K.D_KINETIC] + d[K.D_STRAIN])
+    for h in (K.H_DISS_DAMPING, K.H_DISS_MASS, K.H_DISS_FRICTION, K.H_DISS_CAPTURE):
+        assert abs(phub[h] - hub[h]) <= 1e-9 * scale
+    assert hub[K.H_RELEASES] > 0  # the arms lift off within these steps: contact is exercised
+
+
+def test_partition_covers_every_node_and_element_once():
+    """Each node has one owner; each element is computed by the owners of its nodes, its
+    force added once to each node; the two halves of the web share one line of elements."""
+    st = _start(WEB)[1]
+    P, E = st.x.shape[0], st.elem.shape[0]
+    part = Partition(st.elem, P, 2)
+    owner = split_nodes(st.elem, P, 2)
+    assert sorted(np.concatenate([part.nodes[t, : part.n_nodes[t]] for t in range(2)])) == list(
+        range(P)
+    )
+    adds = np.zeros((E, 2), dtype=int)
+    for t in range(2):
+        for e, s in zip(
+            part.elist[t, : part.n_elem[t]], part.side[t, : part.n_elem[t]], strict=True
+        ):
+            adds[e, 0] += bool(s & 1) and owner[st.elem[e, 0]] == t
+            adds[e, 1] += bool(s & 2) and owner[st.elem[e, 1]] == t
+    assert (adds == 1).all()
+    assert 0 < part.shared_elements < 0.03 * E
+    assert abs(int(part.n_elem[0]) - int(part.n_elem[1])) < 0.03 * E
+
+
+def test_threads_parameter_runs_the_parallel_kernel():
+    """``threads`` 2 through :func:`run`: the same short deployment (2 s of the paper's arms)
+    to rounding; an undamped run keeps the serial kernel (its switch correction)."""
+    req = {**ARMS, "simulation": {"t_end": 2.0, "samples": 21}, "snapshots": 0}
+    one = run(req)
+    two = run({**req, "threads": 2})
+    assert two.summary["threads"] == 2
+    for key in ("arm_length", "omega_hub", "kinetic_energy"):
+        np.testing.assert_allclose(two.series[key], one.series[key], rtol=1e-9, atol=1e-12)
+    assert S.kernel_threads(2, 0.0) == 1 and S.kernel_threads(2, 1e-3) == 2
+
+
+def test_setting_chooses_the_threads_of_a_request_without_them(monkeypatch):
+    """``SPINWEB_FE_THREADS`` applies where the request leaves ``threads`` out; the request's
+    own value wins; unset it is 1 (the serial kernel, as the job workers want it)."""
+    from spinweb.schemas.fe import FERequest
+    from spinweb.service import fe_params
+    from spinweb.settings import get_settings
+
+    body = {**ARMS, "simulation": {"t_end": 2.0}}
+    monkeypatch.delenv("SPINWEB_FE_THREADS", raising=False)
+    get_settings.cache_clear()
+    assert fe_params(FERequest(**body)).threads == 1
+    monkeypatch.setenv("SPINWEB_FE_THREADS", "2")
+    get_settings.cache_clear()
+    try:
+        assert fe_params(FERequest(**body)).threads == 2
+        assert fe_params(FERequest(**body, threads=1)).threads == 1
+    finally:
+        monkeypatch.delenv("SPINWEB_FE_THREADS")
+        get_settings.cache_clear()
