@@ -11,6 +11,12 @@ defaults (damping 0.05, mass_damping 0.02 1/s, contact_friction 0.3), interleave
 the least time of each; the ratios, with the machine's load average before and after. Then
 the shortest request of the case (the defaults) as a whole run.
 
+Threads and stiffness (issue 17), paired in the same run: the step from the same states of the
+default run on 1 and 2 threads (``threads``), interleaved, the least and the median of the
+repeats; then whole runs of the shortest request (300 s; 10 s with ``--quick``) at
+``stiffness_scale`` 1, 0.01 and 0.001, each on 1 and 2 threads, and of the w = 1.25 m mesh at
+0.001, with the load average before and after (``--threads-only``: this part alone).
+
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
 """
@@ -122,6 +128,97 @@ def paired(times: tuple[float, ...], steps: int, repeats: int) -> dict:
     }
 
 
+def _start_state(pl, x, v, flag, omega):  # type: ignore[no-untyped-def]
+    p, m = pl.params, pl.model
+    st = solver._State(m, x, v, flag)
+    if p.contact_friction is None:
+        st.flag[st.flag >= 3] = 1
+    hub = np.zeros(K.H_SIZE)
+    hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = hub[K.H_OMEGA0] = omega
+    hub[K.H_J] = m.hub_inertia
+    return st, hub, 2.0 * p.damping / m.omega_max()
+
+
+def threads_paired(times: tuple[float, ...], steps: int, repeats: int, threads: int = 2) -> dict:
+    """The default model's step from the default run's state at each of ``times`` on one
+    thread (the serial kernel) and on ``threads`` (the parallel kernel), interleaved,
+    ``repeats`` times: the least and the median ns per element-step of each."""
+    from spinweb.core.fe.parallel import ParallelStepper
+
+    base = default_case(max(times) or 1.0)
+    pl = solver.plan(base)
+    m = pl.model
+    states = {}
+    for T in times:
+        if T == 0.0:
+            states[T] = (m.x, initial_velocity(m, pl.params.omega_0), m.flag, pl.params.omega_0)
+        else:
+            fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
+            states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
+    samples: dict[str, dict[str, list[float]]] = {"1": {}, str(threads): {}}
+    load0 = os.getloadavg()
+    for rep in range(repeats + 1):
+        for T, state in states.items():
+            for name in samples:
+                st, hub, beta = _start_state(pl, *state)
+                p = pl.params
+                args = (*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt,
+                        steps, m.hub_radius, p.hold_factor, p.mass_damping,
+                        p.friction_coefficient, T, st.fdprev, st.fric)  # fmt: skip
+                t0 = time.perf_counter()
+                if name == "1":
+                    K.advance_jit(*args)
+                else:
+                    ParallelStepper(st.elem, st.x.shape[0], threads).advance(*args)
+                ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
+                if rep > 0:
+                    samples[name].setdefault(f"{T:g} s", []).append(ns)
+    load1 = os.getloadavg()
+    least = {k: {s: min(v) for s, v in d.items()} for k, d in samples.items()}
+    median = {k: {s: float(np.median(v)) for s, v in d.items()} for k, d in samples.items()}
+    one, many = "1", str(threads)
+    return {
+        "steps": steps,
+        "repeats": repeats,
+        "least_ns_per_element_step": least,
+        "median_ns_per_element_step": median,
+        "speedup_least": {s: least[one][s] / least[many][s] for s in least[one]},
+        "speedup_median": {s: median[one][s] / median[many][s] for s in median[one]},
+        "load_average_before": load0,
+        "load_average_after": load1,
+    }
+
+
+def whole_runs(t_end: float) -> list[dict]:
+    """The shortest request at several stiffness scales on 1 and 2 threads (in turn, so each
+    pair shares the machine's load), and the w = 1.25 m mesh at the smallest scale."""
+    rows = []
+    cases = [(2.5, 1.0), (2.5, 0.01), (2.5, 0.001), (1.25, 0.001)]
+    for w, scale in cases:
+        for threads in (1, 2):
+            p = {**default_case(t_end), "mesh_width": w, "stiffness_scale": scale}
+            p["threads"] = threads
+            load = os.getloadavg()[0]
+            t0 = time.perf_counter()
+            r = run(p)
+            rows.append(
+                {
+                    "mesh_width": w,
+                    "stiffness_scale": scale,
+                    "threads": threads,
+                    "wall_s": time.perf_counter() - t0,
+                    "kernel_s": r.summary["kernel_time"],
+                    "steps": r.summary["steps"],
+                    "ns_per_element_step": r.summary["ns_per_element_step"],
+                    "strain_max": r.summary["strain_max"],
+                    "taut_fraction_final": r.summary["taut_fraction_final"],
+                    "load_average_1min": load,
+                }
+            )
+            print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
 def cpu_model() -> str:
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
@@ -173,8 +270,23 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="10 s simulated instead of 200 s")
     ap.add_argument("--json", type=Path, help="write the figures to this file")
+    ap.add_argument("--threads-only", action="store_true", help="only the threads/stiffness part")
     args = ap.parse_args()
     t_end = 10.0 if args.quick else 200.0
+    if args.threads_only:
+        res = {
+            "machine": {"cpu": cpu_model(), "cores": os.cpu_count()},
+            "threads_paired": threads_paired(
+                PHASES["quick" if args.quick else "full"],
+                300 if args.quick else 2000,
+                2 if args.quick else 7,
+            ),
+            "whole_runs": whole_runs(10.0 if args.quick else 300.0),
+        }
+        print(json.dumps(res, indent=2))
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=2))
+        return
 
     t0 = time.perf_counter()
     run(case(0.01))  # JIT compile (or load from numba's cache)
@@ -243,6 +355,12 @@ def main() -> None:
         "scaling": scaling,
         "paired_step_cost": pair,
         "default_request_run": default_run,
+        "threads_paired": threads_paired(
+            PHASES["quick" if args.quick else "full"],
+            300 if args.quick else 2000,
+            2 if args.quick else 7,
+        ),
+        "whole_runs": whole_runs(10.0 if args.quick else 300.0),
         "summary": {
             k: r.summary[k]
             for k in ("omega_hub_min", "t_deployed", "corner_radius_final", "taut_fraction_final")

@@ -123,7 +123,18 @@ def arms_case(case: str, scale: float) -> dict:
 
 
 def _values(web: dict, key: str) -> np.ndarray:
-    return np.array([np.nan if m[key] is None else m[key] for m in web["summaries"]], float)
+    return np.array([np.nan if m.get(key) is None else m[key] for m in web["summaries"]], float)
+
+
+def web_member0(scale: float) -> dict:
+    """The summary of the ensemble's member 0 (the request itself) run alone: the numbers an
+    ensemble's member summary leaves out (strain_max, the time step, the kernel time)."""
+
+    def compute() -> dict:
+        r = run({**WEB, "stiffness_scale": scale})
+        return dict(r.summary)
+
+    return _cached(f"web_member0_{scale:g}", compute)
 
 
 def verdict(ref: np.ndarray, val: np.ndarray) -> str:
@@ -147,7 +158,7 @@ def main() -> None:
     ref = webs[1.0]
     print(
         "| E A × | t_deployed [s] | ω_h,min [rad/s] | corner radius at 300 s [m] | "
-        "taut at 300 s | strain_max | dt [s] | kernel [s] per member |"
+        "taut at 300 s | strain_max (member 0) | dt [s] | kernel [s] (member 0) |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for scale in SCALES:
@@ -156,12 +167,10 @@ def main() -> None:
         for key, fmt in zip(FIGURES, (".1f", ".4f", ".2f", ".3f"), strict=True):
             v = _values(w, key)
             cells.append(f"{np.nanmin(v):{fmt}}-{np.nanmax(v):{fmt}}")
-        eps = _values(w, "strain_max")
-        dt = _values(w, "time_step")
-        kt = _values(w, "kernel_time")
+        m0 = web_member0(scale)
         print(
-            f"| {scale:g} | " + " | ".join(cells) + f" | {np.nanmax(eps):.2g} | {dt[0]:.3g} | "
-            f"{np.nanmean(kt):.1f} |"
+            f"| {scale:g} | " + " | ".join(cells) + f" | {m0['strain_max']:.2g} | "
+            f"{m0['time_step']:.3g} | {m0['kernel_time']:.1f} |"
         )
     print()
     print("within the full-stiffness ensemble's range ± 1 % (mean shift):")

@@ -46,6 +46,7 @@ STATISTICS = (
     "nodes_wound_back",
     "energy_balance_max",
     "momentum_balance_max",
+    "strain_max",
 )
 SUMMARY_UNITS = {
     "t_deployed": "s",
@@ -58,6 +59,7 @@ SUMMARY_UNITS = {
     "taut_fraction_final": "1",
     "alpha_final": "rad",
     "nodes_wound_back": "1",
+    "strain_max": "1",
 }
 FLAGS = ("deployed", "hub_reversed")  # share of members for which the summary flag is true
 SERIES = ("taut_fraction", "corner_radius", "omega_hub", "arm_length", "attached_nodes")
