@@ -177,11 +177,12 @@ class FERequest(RequestModel):
         "to 1: the time step grows as 1/sqrt(stiffness_scale); the result reports strain_max "
         "and warns above 1 % (docs/fe.md, 'Reduced stiffness').",
     )
-    threads: Integer = Field(
-        _D["threads"],
+    threads: Integer | None = Field(
+        None,
         **_range("threads"),
-        description=f"Threads of the FE kernel [-], 1 to {_fe.MAX_THREADS}; 1: the serial "
-        "kernel (the job workers run one job per core).",
+        description=f"Threads of the FE kernel [-], 1 to {_fe.MAX_THREADS}; absent or null: "
+        f"SPINWEB_FE_THREADS (default {_D['threads']}: the serial kernel; the job workers run "
+        "one job per core).",
     )
 
     @model_validator(mode="before")
@@ -200,6 +201,8 @@ class FERequest(RequestModel):
         d = self.model_dump()
         if d.get("mass_damping") is None:
             d.pop("mass_damping", None)
+        if d.get("threads") is None:  # the service fills it from SPINWEB_FE_THREADS
+            d.pop("threads", None)
         return d
 
 
