@@ -44,8 +44,8 @@ DEFAULT_MASS_DAMPING = 0.02  # [1/s] the web's slow motion (5 % of critical at 0
 DEFAULT_MASS_DAMPING_ARMS = 0.0  # it would damp the arms' own deployment (radial) motion
 DEFAULT_CONTACT_FRICTION = 0.3  # Coulomb, fibre on metal; 0.1-1 give the same deployment
 # Reduced axial stiffness E A (docs/fe.md, "Reduced stiffness"): the stable step grows as
-# 1 / sqrt(scale); below 1e-4 the strains of the paper's deployments pass the 1 % at which
-# the result warns (solver.STRAIN_WARNING), and the step reaches the output interval.
+# 1 / sqrt(scale). Already at 1e-3 the paper's web strains by 1.4 %, past the 1 % at which
+# the result warns (solver.STRAIN_WARNING); below 1e-4 a cable is mostly stretch.
 MIN_STIFFNESS_SCALE = 1e-4
 DEFAULT_STIFFNESS_SCALE = 1.0
 # threads of one FE run's kernel (1: the serial kernel; docs/fe.md, "Threads")

@@ -40,7 +40,7 @@ BALANCE_WARNING = 0.01
 # A result warns when a cable's strain exceeds this (at the output samples). 1 %: the
 # arms' and the web's length grow by their strain, so 1 % is the tolerance of the figures
 # that docs/fe.md's reduced-stiffness study holds them to (t_deployed, the corner radius); the
-# paper's full-stiffness deployments stay below 1e-4, Zylon breaks near 3.5 %.
+# paper's web at full stiffness stays near 2e-4 (1.4 % at E/1000), Zylon breaks near 3.5 %.
 STRAIN_WARNING = 0.01
 # the default model on the reference machine: 6.1 ns for the example's, x 1.15 for the damping
 # passes with their bookkeeping, some more for a taut web (docs/benchmarks.md, "FE")
