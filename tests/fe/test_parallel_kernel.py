@@ -101,9 +101,11 @@ def test_partition_covers_every_node_and_element_once():
     P, E = st.x.shape[0], st.elem.shape[0]
     part = Partition(st.elem, P, 2)
     owner = split_nodes(st.elem, P, 2)
-    assert sorted(np.concatenate([part.nodes[t, : part.n_nodes[t]] for t in range(2)])) == list(
-        range(P)
-    )
+    lo, hi = part.node_range[:, 0], part.node_range[:, 1]
+    assert lo[0] == 0 and hi[-1] == P and (lo[1:] == hi[:-1]).all()
+    for t in range(2):
+        assert (owner[lo[t] : hi[t]] == t).all()
+        assert (part.side[t, : part.n_inner[t]] == 3).all()  # its own elements first
     adds = np.zeros((E, 2), dtype=int)
     for t in range(2):
         for e, s in zip(

@@ -49,20 +49,25 @@ class Partition:
         owner = split_nodes(elem, n_nodes, threads)
         self.threads = threads
         self.owner = owner
-        lists = [np.flatnonzero(owner == t).astype(np.int32) for t in range(threads)]
-        self.n_nodes = np.array([len(x) for x in lists], dtype=np.int64)
-        self.nodes = np.zeros((threads, max(1, int(self.n_nodes.max()))), dtype=np.int32)
-        for t, x in enumerate(lists):
-            self.nodes[t, : len(x)] = x
+        # owners are non-decreasing in the node number: each thread's nodes are one range
+        lo = np.searchsorted(owner, np.arange(threads), side="left")
+        hi = np.searchsorted(owner, np.arange(threads), side="right")
+        self.node_range = np.stack([lo, hi], axis=1).astype(np.int64)
+        self.n_nodes = (hi - lo).astype(np.int64)
         oa = owner[elem[:, 0]] if elem.size else np.zeros(0, dtype=np.int64)
         ob = owner[elem[:, 1]] if elem.size else np.zeros(0, dtype=np.int64)
         elists = []
         sides = []
+        inner = []
         for t in range(threads):
             s = np.where(oa == t, PK.SIDE_A, 0) | np.where(ob == t, PK.SIDE_B, 0)
-            idx = np.flatnonzero(s)
+            both = PK.SIDE_A | PK.SIDE_B
+            # the thread's own elements first (in their order), then those it shares
+            idx = np.concatenate([np.flatnonzero(s == both), np.flatnonzero((s > 0) & (s < both))])
             elists.append(idx.astype(np.int32))
             sides.append(s[idx].astype(np.int8))
+            inner.append(int(np.count_nonzero(s == both)))
+        self.n_inner = np.array(inner, dtype=np.int64)
         self.n_elem = np.array([len(x) for x in elists], dtype=np.int64)
         width = max(1, int(self.n_elem.max()))
         self.elist = np.zeros((threads, width), dtype=np.int32)
@@ -102,8 +107,8 @@ class ParallelStepper:
                     ctl,
                     self.red,
                     self.acc,
-                    pt.nodes,
-                    pt.n_nodes,
+                    pt.node_range,
+                    pt.n_inner,
                     pt.elist,
                     pt.side,
                     pt.n_elem,

@@ -1,7 +1,7 @@
 """The FE step on several threads: :func:`advance_part_jit`, one thread's share of
 :func:`spinweb.core.fe.kernels.advance_jit` (docs/fe.md, "Threads").
 
-The nodes are split into ``T`` contiguous parts, one per thread. Thread ``t`` owns its nodes:
+The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes:
 it computes the forces of every element with a node in its part (an element across two parts
 is computed by both threads, each adding the force to its own node only; the damping's
 bookkeeping and state ``fdprev`` belong to the owner of the element's first node), then the
@@ -78,13 +78,58 @@ SIDE_B = 2
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
-def part_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt, elist, side, n):
-    """:func:`~spinweb.core.fe.kernels.cable_forces_jit` over the ``n`` elements ``elist``,
-    adding each force only to the nodes ``side`` marks as the thread's; the damping's energy
-    and ``fdprev`` only where the thread owns the first node. Returns that energy [J]."""
+def part_forces_jit(
+    x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt, elist, side, n_inner, n
+):
+    """:func:`~spinweb.core.fe.kernels.cable_forces_jit` over the ``n`` elements ``elist``:
+    the first ``n_inner`` with both nodes the thread's (the serial loop), the others adding
+    the force only to the node ``side`` marks as the thread's, the damping's energy and
+    ``fdprev`` only where the thread owns the first node. Returns that energy [J]."""
     damped = beta > 0.0
     diss = 0.0
-    for k in range(n):
+    for k in range(n_inner):
+        e = elist[k]
+        a = elem[e, 0]
+        b = elem[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        if use_ez:
+            dz += ez[e]
+        l2 = dx * dx + dy * dy + dz * dz
+        L0 = l0[e]
+        if l2 > L0 * L0:
+            il = 1.0 / math.sqrt(l2)
+            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            if damped:
+                ux = v[b, 0] - v[a, 0]
+                uy = v[b, 1] - v[a, 1]
+                uz = v[b, 2] - v[a, 2]
+                du = dx * ux + dy * uy + dz * uz
+                fe = f
+                f = max(f + beta * kel[e] * du * il * il, 0.0)
+                fd = f - fe
+                diss += fd * du + fdprev[e] * (du - dt * (ux * ux + uy * uy + uz * uz))
+                fdprev[e] = fd
+            fx = f * dx
+            fy = f * dy
+            fz = f * dz
+            force[a, 0] += fx
+            force[a, 1] += fy
+            force[a, 2] += fz
+            force[b, 0] -= fx
+            force[b, 1] -= fy
+            force[b, 2] -= fz
+        elif damped:
+            p = fdprev[e]
+            if p != 0.0:
+                ux = v[b, 0] - v[a, 0]
+                uy = v[b, 1] - v[a, 1]
+                uz = v[b, 2] - v[a, 2]
+                du = dx * ux + dy * uy + dz * uz
+                diss += p * (du - dt * (ux * ux + uy * uy + uz * uz))
+                fdprev[e] = 0.0
+    for k in range(n_inner, n):
         e = elist[k]
         sd = side[k]
         a = elem[e, 0]
@@ -141,8 +186,8 @@ def advance_part_jit(
     ctl,
     red,
     acc,
-    nodes,
-    n_nodes,
+    node_range,
+    n_inner,
     elist,
     side,
     n_elem,
@@ -175,14 +220,16 @@ def advance_part_jit(
     :func:`~spinweb.core.fe.kernels.advance_jit` (same arguments after ``n_elem``).
 
     ``ctl`` (``atomics.B_SIZE``, int64 zeros) is the threads' barrier, ``red`` (T, R_SIZE)
-    their exchange rows; ``nodes[tid, :n_nodes[tid]]`` are the thread's nodes,
-    ``elist[tid, :n_elem[tid]]`` its elements with ``side[tid, k]`` the ``SIDE_*`` bits of the
-    nodes it owns. Thread 0 writes the hub's state at the end; each thread writes its energy
-    terms and counts to ``acc[tid]`` (the ``A_*`` entries), which the caller adds to ``hub``
-    (thread 0 starts from the hub's own sums). Returns the number of steps done.
+    their exchange rows; ``node_range[tid]`` is the range of the thread's nodes,
+    ``elist[tid, :n_elem[tid]]`` its elements, the first ``n_inner[tid]`` with both nodes its
+    own, with ``side[tid, k]`` the ``SIDE_*`` bits of the nodes it owns. Thread 0 writes the
+    hub's state at the end; each thread writes its energy terms and counts to ``acc[tid]``
+    (the ``A_*`` entries), which the caller adds to ``hub`` (thread 0 starts from the hub's
+    own sums). Returns the number of steps done.
     """
-    my_nodes = nodes[tid]
-    my_n = n_nodes[tid]
+    n_lo = node_range[tid, 0]
+    n_hi = node_range[tid, 1]
+    my_inner = n_inner[tid]
     my_elem = elist[tid]
     my_side = side[tid]
     my_ne = n_elem[tid]
@@ -220,7 +267,21 @@ def advance_part_jit(
         t = t0 + step * dt
         # 1. cable forces on the thread's nodes
         d_damp += part_forces_jit(
-            x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt, my_elem, my_side, my_ne
+            x,
+            v,
+            elem,
+            l0,
+            kel,
+            ez,
+            use_ez,
+            beta,
+            force,
+            fdprev,
+            dt,
+            my_elem,
+            my_side,
+            my_inner,
+            my_ne,
         )
         # 2. lift-off and the thread's share of the rigid body's sums
         I_att = 0.0
@@ -233,8 +294,7 @@ def advance_part_jit(
         om2 = om * om
         om_chord = math.sin(om * dt) / dt
         tol = MERGE_TOL * abs(om_chord)
-        for k in range(my_n):
-            i = my_nodes[k]
+        for i in range(n_lo, n_hi):
             fl = flag[i]
             xi = x[i, 0]
             yi = x[i, 1]
@@ -365,8 +425,7 @@ def advance_part_jit(
         s_old = 0.0
         s_new = 0.0
         join_next = False
-        for k in range(my_n):
-            i = my_nodes[k]
+        for i in range(n_lo, n_hi):
             if last:
                 vprev[i, 0] = v[i, 0]
                 vprev[i, 1] = v[i, 1]
