@@ -33,6 +33,7 @@ variable                   meaning (default)
 ``SPINWEB_QUEUE_POLL_INTERVAL`` longest wait [s] of an idle worker between queue polls (1)
 ``SPINWEB_MAX_DISPERSION_MEMBERS`` most members of a dispersion study (100000, the hard limit)
 ``SPINWEB_DISPERSION_CHUNK``  analytical members per queue task of a dispersion job (500)
+``SPINWEB_FE_THREADS``       threads of one FE run when its request does not set ``threads`` (1)
 =========================  ====================================================================
 
 The limits can only be tightened: the request schemas enforce the hard limits
@@ -192,6 +193,14 @@ class Settings(BaseSettings):
             "Analytical members per queue task of a dispersion job [-] (about 1-2 s of work "
             "at 500); FE members run one per task."
         ),
+    )
+    fe_threads: int = Field(
+        1,
+        ge=1,
+        le=256,
+        description="Threads of one FE run's kernel when the request does not set `threads` "
+        "[-]; 1: the serial kernel (the job workers run one job per core; docs/fe.md, "
+        "'Threads').",
     )
     queue_poll_interval: float = Field(
         1.0,
