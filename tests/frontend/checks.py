@@ -127,7 +127,8 @@ def check_fe_result(page, job: str) -> None:  # type: ignore[no-untyped-def]
         hr.locator("summary").click() if not hr.evaluate("d => d.open") else None
         assert "What changes it" in hr.inner_text()
     note = page.inner_text("#f-arm-note")
-    hfe = s["arm_material"]
+    hfe = s["arm_length_full"]
+    assert hfe == s["arm_material"] < s["corner_radius_deployed"]
     assert f"H_fe = {hfe:g} m" in note and f"0.95 H_fe = {0.95 * hfe:g} m" in note, note
     assert "H = 50 m" in note
     # the 3D view: cables by state, counts in the legend, no tick label at a box corner

@@ -629,6 +629,9 @@ def _summary(
         "t_deployed": _first_time(t, L >= DEPLOYED_FRACTION * H),
         "deployed_fraction": DEPLOYED_FRACTION,
         "arm_material": H,
+        # the FE arm's full length H_fe [m]: S/2 less the web tied to the hub (45 m of the
+        # paper's 50 m at w = 2.5 m); t_deployed is its first L >= deployed_fraction H_fe
+        "arm_length_full": H,
         "omega_hub_min": float(np.min(w)) if w.size else None,
         "t_omega_hub_min": float(t[int(np.argmin(w))]) if w.size else None,
         "omega_hub_final": float(w[-1]) if w.size else None,
