@@ -35,7 +35,7 @@ from .control import (
 )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def torque_terms_jit(C, t, L, switched):
     """``(a, b)`` of the torque law at time ``t`` [s]: ``M = a + b omega_h`` [N m].
 
@@ -89,7 +89,7 @@ def table_torque_jit(C, x):
     return C[m0 + lo] + w * (C[m0 + hi] - C[m0 + lo])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def torque_jit(C, t, omega, L, switched):
     """Hub torque [N m] of a torque law at time ``t``, hub rate ``omega`` [rad/s] and arm
     length ``L`` [m] (0 for ``spin_up``, whose torque is an output)."""
@@ -97,7 +97,7 @@ def torque_jit(C, t, omega, L, switched):
     return a + b * omega
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def prescribed_rate_jit(C, t, omega_0):
     """``spin_up``: the prescribed ``(omega_h, d omega_h / dt)`` at time ``t``: linear from
     ``omega_0`` (the hub rate at t = 0) to ``omega_max`` over ``ramp_time``, then held."""
@@ -108,7 +108,7 @@ def prescribed_rate_jit(C, t, omega_0):
     return C[C_OMEGA_MAX], 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def prescribes_rate_jit(C):
     """True when the law prescribes the hub rate (``spin_up``) rather than the torque."""
     return int(C[C_LAW]) == LAW_SPIN_UP

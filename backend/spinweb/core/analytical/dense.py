@@ -9,7 +9,7 @@ from .layout import (
 )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def dense_jit(rc, t_old, h, t, out):
     """Evaluate the DOPRI5 dense output at t in [t_old, t_old + h]."""
     th = (t - t_old) / h

@@ -35,8 +35,8 @@ EVENT_XTOL = 1e-13  # relative time tolerance of event location (times t scale)
 EVENT_MAXITER = 100  # Illinois iterations at most
 
 
-@njit(cache=True, nogil=True)
-def events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def events_jit(t, y, mode, s, sched_off, P, C, K, t1, g):
     """Event function values g[k]; an event fires when g[k] falls from > 0 to <= 0."""
     for k in range(NEV):
         g[k] = 1.0
@@ -48,7 +48,7 @@ def events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g):
     elif mode == FREE:
         g[E_WRAP] = 0.5 * math.pi - abs(y[1])
     else:
-        g[E_RELEASE] = release_value_jit(t, y, s, sched_off, P, C, work, acc)
+        g[E_RELEASE] = release_value_jit(t, y, s, sched_off, P, C)
     if int(C[C_LAW]) == LAW_SCHEDULED and not sched_off:
         g[E_SCHED] = C[C_UNTIL_FRACTION] * P[P_H] - L
     g[E_REVERSAL] = y[0]
@@ -59,10 +59,8 @@ def events_jit(t, y, mode, s, sched_off, P, C, K, t1, work, acc, g):
             g[E_CRIT_L] = L - P[P_DEPLOYED_FRACTION] * P[P_H]
 
 
-@njit(cache=True, nogil=True)
-def locate_jit(
-    k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, K, t1, work, acc, g, yb
-):
+@njit(cache=True, nogil=True, error_model="numpy")
+def locate_jit(k, rc, t_old, h, t_hi, g_lo, g_hi, mode, s, sched_off, P, C, K, t1, g, yb):
     """Root of event k in [t_old, t_hi] on the dense output (Illinois method)."""
     a = t_old
     b = t_hi
@@ -80,7 +78,7 @@ def locate_jit(
             if m <= a or m >= b:
                 m = 0.5 * (a + b)
         dense_jit(rc, t_old, h, m, yb)
-        events_jit(m, yb, mode, s, sched_off, P, C, K, t1, work, acc, g)
+        events_jit(m, yb, mode, s, sched_off, P, C, K, t1, g)
         fm = g[k]
         if fm <= 0.0:
             b = m

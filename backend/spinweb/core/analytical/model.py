@@ -1,6 +1,14 @@
 """The physics of the analytical model, compiled: the arm's mass distribution, the phase's
 3x3 system in (d omega/dt, q_ddot, N) or, when the hub rate is prescribed (``spin_up``),
-in (M, q_ddot, N), the state derivative and the output row of a sample."""
+in (M, q_ddot, N), the state derivative and the output row of a sample.
+
+The functions take the state as scalars or a 6-array and return scalars or tuples (no work
+arrays), and are compiled with ``inline="always"``: numba inlines them into the integrator's
+step, where the whole evaluation then runs without a call or a reference count
+(:mod:`.driver`). The few calls outside the step (restarts, the starting step, phase changes)
+go through the ``*_call_jit`` functions, compiled on their own, so that the integrator holds
+only one inlined copy of each.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +23,6 @@ from .layout import (
     FREE,
     HELD,
     MODEL_LAGRANGE,
-    NY,
     O_ALPHA,
     O_ANG_MOM,
     O_CORIOLIS,
@@ -50,14 +57,20 @@ from .layout import (
 )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
+def params_jit(P):
+    """The parameter array as a tuple (the physics reads either; a tuple is passed by value)."""
+    return (P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def arm_weights_jit(P, L):
     """(a, b, c) of the deployed arm part of length L (Eqs. 22, 23 and the 2nd moment)."""
     k = P[P_MW] * L * L / (P[P_N] * P[P_H] * P[P_H])
     return P[P_MC] + k, P[P_MC] + k / 3.0, P[P_MC] + k / 6.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def hub_inertia_coiled_jit(P, L):
     """J of the hub in the coiled phase: J_h, plus the coiled web mass when counted."""
     J = P[P_JH]
@@ -66,7 +79,7 @@ def hub_inertia_coiled_jit(P, L):
     return J
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def held_inertia_jit(P, L):
     """Hub inertia with the arms held at the stowed stop (docs/design.md §2)."""
     r = P[P_RH]
@@ -79,7 +92,7 @@ def held_inertia_jit(P, L):
     return J + n * a * (r * r + L * L)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def arm_length_jit(P, mode, s, q):
     """Deployed arm length L [m] (Eq. 24); H in the free phase."""
     if mode == FREE:
@@ -87,7 +100,7 @@ def arm_length_jit(P, mode, s, q):
     return P[P_H] - P[P_RH] * s * q
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def control_jit(t, omega, L, sched_off, P, C):
     """(prescribed, M, omega_dot, omega): a torque law's torque, or the prescribed rate
     (:mod:`spinweb.core.control_kernels`, the one definition every solver uses).
@@ -100,13 +113,9 @@ def control_jit(t, omega, L, sched_off, P, C):
     return False, torque_jit(C, t, omega, L, sched_off), 0.0, omega
 
 
-@njit(cache=True, nogil=True)
-def solve3_jit(A, rhs, out):
-    """Solve the 3x3 system A x = rhs by Cramer's rule (no allocation); False if singular."""
-    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
-    a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
-    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
-    r0, r1, r2 = rhs[0], rhs[1], rhs[2]
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def solve3_jit(a00, a01, a02, a10, a11, a12, a20, a21, a22, r0, r1, r2):
+    """(ok, x0, x1, x2): the 3x3 system A x = r by Cramer's rule; ok False if singular."""
     c0 = a11 * a22 - a12 * a21
     c1 = a10 * a22 - a12 * a20
     c2 = a10 * a21 - a11 * a20
@@ -114,166 +123,138 @@ def solve3_jit(A, rhs, out):
     scale = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12))
     scale = max(scale, abs(a20), abs(a21), abs(a22))
     if det == 0.0 or not math.isfinite(det) or abs(det) < 1e-300 * scale**3:
-        return False
-    out[0] = (r0 * c0 - a01 * (r1 * a22 - a12 * r2) + a02 * (r1 * a21 - a11 * r2)) / det
-    out[1] = (a00 * (r1 * a22 - a12 * r2) - r0 * c1 + a02 * (a10 * r2 - r1 * a20)) / det
-    out[2] = (a00 * (a11 * r2 - r1 * a21) - a01 * (a10 * r2 - r1 * a20) + r0 * c2) / det
-    return True
+        return False, 0.0, 0.0, 0.0
+    x0 = (r0 * c0 - a01 * (r1 * a22 - a12 * r2) + a02 * (r1 * a21 - a11 * r2)) / det
+    x1 = (a00 * (r1 * a22 - a12 * r2) - r0 * c1 + a02 * (a10 * r2 - r1 * a20)) / det
+    x2 = (a00 * (a11 * r2 - r1 * a21) - a01 * (a10 * r2 - r1 * a20) + r0 * c2) / det
+    return True, x0, x1, x2
 
 
-@njit(cache=True, nogil=True)
-def assemble_jit(mode, s, omega, q, qd, P, rows, rhs):
-    """Rows of the phase's equations in (omega_dot, q_ddot, N, M): rows @ x = rhs."""
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def assemble_jit(mode, s, omega, q, qd, P):
+    """The phase's equations in the unknowns (omega_dot, q_ddot, N, M) as three rows
+    ``(u0, u1, u2, u3, v)`` with ``u . x = v``: returned as a flat 15-tuple, row by row."""
     r = P[P_RH]
     n = P[P_N]
     H = P[P_H]
     lagrange = P[P_MODEL] == MODEL_LAGRANGE
-    for i in range(3):
-        rhs[i] = 0.0
-        for j in range(4):
-            rows[i, j] = 0.0
     if mode == FREE:
         a, b, c = arm_weights_jit(P, H)
         sp = math.sin(q)
         cp = math.cos(q)
         wa = omega + qd
         # Eq. 20: radial balance, the tension N
-        rows[1, 0] = a * r * sp
-        rows[1, 2] = 1.0
-        rhs[1] = a * r * omega * omega * cp + b * H * wa * wa
+        row1 = (a * r * sp, 0.0, 1.0, 0.0, a * r * omega * omega * cp + b * H * wa * wa)
         if lagrange:
             S1 = H * b
             I2 = H * H * c
-            rows[0, 0] = P[P_JH] + n * a * r * r + n * r * S1 * cp
-            rows[0, 1] = n * r * S1 * cp
-            rows[0, 3] = -1.0
-            rhs[0] = n * r * S1 * wa * wa * sp
-            rows[2, 0] = I2 + r * S1 * cp
-            rows[2, 1] = I2
-            rhs[2] = -r * S1 * omega * omega * sp
+            u00 = P[P_JH] + n * a * r * r + n * r * S1 * cp
+            row0 = (u00, n * r * S1 * cp, 0.0, -1.0, n * r * S1 * wa * wa * sp)
+            row2 = (I2 + r * S1 * cp, I2, 0.0, 0.0, -r * S1 * omega * omega * sp)
         else:
             # Eq. 10 and Eq. 21 (L'' = L' = 0)
-            rows[0, 0] = P[P_JH]
-            rows[0, 2] = -n * r * sp
-            rows[0, 3] = -1.0
-            rows[2, 0] = a * r * cp + b * H
-            rows[2, 1] = b * H
-            rhs[2] = -a * r * omega * omega * sp
-        return
+            row0 = (P[P_JH], 0.0, -n * r * sp, -1.0, 0.0)
+            row2 = (a * r * cp + b * H, b * H, 0.0, 0.0, -a * r * omega * omega * sp)
+        return row0 + row1 + row2
     L = H - r * s * q
     a, b, c = arm_weights_jit(P, L)
     if mode == HELD:
-        rows[0, 0] = held_inertia_jit(P, L)
-        rows[0, 3] = -1.0
-        rows[1, 1] = 1.0  # q_ddot = 0
-        rows[2, 0] = s * a * r  # Eq. 27 with phi_dot = 0 gives the tension
-        rows[2, 2] = 1.0
-        rhs[2] = b * L * omega * omega
-        return
+        row0 = (held_inertia_jit(P, L), 0.0, 0.0, -1.0, 0.0)
+        row1 = (0.0, 1.0, 0.0, 0.0, 0.0)  # q_ddot = 0
+        # Eq. 27 with phi_dot = 0 gives the tension
+        row2 = (s * a * r, 0.0, 1.0, 0.0, b * L * omega * omega)
+        return row0 + row1 + row2
     beta = omega + qd
     # Eq. 26: J omega' = M + s n N r
-    rows[0, 0] = hub_inertia_coiled_jit(P, L)
-    rows[0, 2] = -s * n * r
-    rows[0, 3] = -1.0
+    row0 = (hub_inertia_coiled_jit(P, L), 0.0, -s * n * r, -1.0, 0.0)
     # Eq. 27: N = -s a r omega' + b L (omega + phi')^2
-    rows[1, 0] = s * a * r
-    rows[1, 2] = 1.0
-    rhs[1] = b * L * beta * beta
+    row1 = (s * a * r, 0.0, 1.0, 0.0, b * L * beta * beta)
     if lagrange:
         # d/dt(I_2 beta) = dT/dphi with I_2 = c L^2, I_2' = 2 b L
-        rows[2, 0] = c * L
-        rows[2, 1] = c * L
-        rhs[2] = -s * b * r * (omega * omega - qd * qd)
+        row2 = (c * L, c * L, 0.0, 0.0, -s * b * r * (omega * omega - qd * qd))
     else:
         # Eq. 28: s a r (omega^2 - phi'^2) + b L (omega' + phi'') = 0
-        rows[2, 0] = b * L
-        rows[2, 1] = b * L
-        rhs[2] = -s * a * r * (omega * omega - qd * qd)
+        row2 = (b * L, b * L, 0.0, 0.0, -s * a * r * (omega * omega - qd * qd))
+    return row0 + row1 + row2
 
 
-@njit(cache=True, nogil=True)
-def accel_jit(t, y, mode, s, sched_off, P, C, work, acc):
-    """acc = (omega_dot, q_ddot, N, M, omega); False if the phase's system is singular."""
-    rows = work[0:3, 0:4]
-    A = work[3:6, 0:3]
-    rhs = work[6, 0:3]
-    x = work[7, 0:3]
-    L = arm_length_jit(P, mode, s, y[1])
-    prescribed, M, wdot, omega = control_jit(t, y[0], L, sched_off, P, C)
-    acc[4] = omega
-    assemble_jit(mode, s, omega, y[1], y[2], P, rows, rhs)
-    # unknown columns: (omega_dot | M, q_ddot, N)
-    for i in range(3):
-        A[i, 1] = rows[i, 1]
-        A[i, 2] = rows[i, 2]
-        if prescribed:
-            A[i, 0] = rows[i, 3]
-            rhs[i] -= rows[i, 0] * wdot
-        else:
-            A[i, 0] = rows[i, 0]
-            rhs[i] -= rows[i, 3] * M
-    if not solve3_jit(A, rhs, x):
-        return False
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def accel_jit(t, w, q, qd, mode, s, sched_off, P, C):
+    """(ok, omega_dot, q_ddot, N, M, omega) at the state (w, q, qd); ok False if the phase's
+    system is singular. ``omega`` is the hub rate the dynamics use (the prescribed one for
+    ``spin_up``, else ``w``)."""
+    L = arm_length_jit(P, mode, s, q)
+    prescribed, M, wdot, omega = control_jit(t, w, L, sched_off, P, C)
+    e = assemble_jit(mode, s, omega, q, qd, P)
+    # unknown columns: (omega_dot | M, q_ddot, N); the known one moves to the right side
     if prescribed:
-        acc[0] = wdot
-        acc[3] = x[0]
-    else:
-        acc[0] = x[0]
-        acc[3] = M
-    acc[1] = x[1]
-    acc[2] = x[2]
-    return True
+        ok, x0, x1, x2 = solve3_jit(
+            e[3], e[1], e[2], e[8], e[6], e[7], e[13], e[11], e[12],
+            e[4] - e[0] * wdot, e[9] - e[5] * wdot, e[14] - e[10] * wdot,
+        )  # fmt: skip
+        return ok, wdot, x1, x2, x0, omega
+    ok, x0, x1, x2 = solve3_jit(
+        e[0], e[1], e[2], e[5], e[6], e[7], e[10], e[11], e[12],
+        e[4] - e[3] * M, e[9] - e[8] * M, e[14] - e[13] * M,
+    )  # fmt: skip
+    return ok, x0, x1, x2, M, omega
 
 
-@njit(cache=True, nogil=True)
-def rhs_jit(t, y, mode, s, sched_off, P, C, work, acc, dy):
-    """dy/dt of the state; False if singular."""
-    ok = accel_jit(t, y, mode, s, sched_off, P, C, work, acc)
-    dy[0] = acc[0]
-    dy[1] = y[2]
-    dy[2] = acc[1]
-    dy[3] = abs(acc[3] * acc[4])
-    dy[4] = acc[3]
-    dy[5] = abs(acc[3] * (acc[4] - flywheel_rate_jit(P, y)))
-    return ok
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def deriv_jit(t, w, q, qd, int_m, mode, s, sched_off, P, C):
+    """The state derivative at the state (omega, q, q_dot, ., int M dt, .), with the tension
+    [N], torque [N m] and hub rate [rad/s] there: (ok, d0, ..., d5, N, M, omega); ok False
+    if singular. Scalars in, a tuple out: inlined in the step, it touches no array."""
+    ok, wd, qdd, N, M, om = accel_jit(t, w, q, qd, mode, s, sched_off, P, C)
+    wf = flywheel_rate_jit(P, int_m)
+    return ok, wd, qd, qdd, abs(M * om), M, abs(M * (om - wf)), N, M, om
 
 
-@njit(cache=True, nogil=True)
-def flywheel_rate_jit(P, y):
-    """omega_f = omega_f0 - int(M dt) / J_f; 0 without a flywheel (the motor's stator)."""
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def rhs_jit(t, y, mode, s, sched_off, P, C, dy):
+    """dy/dt of the state into ``dy``; returns (ok, N, M, omega): ok False if singular,
+    the tension [N], the torque [N m] and the hub rate [rad/s] at this state."""
+    ok, d0, d1, d2, d3, d4, d5, N, M, w = deriv_jit(
+        t, y[0], y[1], y[2], y[4], mode, s, sched_off, P, C
+    )
+    dy[0] = d0
+    dy[1] = d1
+    dy[2] = d2
+    dy[3] = d3
+    dy[4] = d4
+    dy[5] = d5
+    return ok, N, M, w
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def flywheel_rate_jit(P, int_m):
+    """omega_f = omega_f0 - int(M dt) / J_f [rad/s] from ``int_m`` = int(M dt) [N m s] (the
+    state's y[4]); 0 without a flywheel (the motor's stator)."""
     if P[P_JF] > 0.0:
-        return P[P_WF0] - y[4] / P[P_JF]
+        return P[P_WF0] - int_m / P[P_JF]
     return 0.0
 
 
-@njit(cache=True, nogil=True)
-def release_value_jit(t, y, s, sched_off, P, C, work, acc):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def release_value_jit(t, y, s, sched_off, P, C):
     """s * phi_ddot of the coiled equations with phi_dot = 0: > 0 winds, <= 0 unwinds."""
-    yy = work[8, 0:NY]
-    for i in range(NY):
-        yy[i] = y[i]
-    yy[2] = 0.0
-    accel_jit(t, yy, COILED, s, sched_off, P, C, work, acc)
-    return s * acc[1]
+    _ok, _wd, qdd, _N, _M, _w = accel_jit(t, y[0], y[1], 0.0, COILED, s, sched_off, P, C)
+    return s * qdd
 
 
-@njit(cache=True, nogil=True)
-def outputs_jit(t, y, mode, s, sched_off, P, C, work, acc, row):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def outputs_jit(t, y, mode, s, sched_off, P, C, row):
     """One output row (columns O_*) at the state y."""
     r = P[P_RH]
     n = P[P_N]
     H = P[P_H]
-    accel_jit(t, y, mode, s, sched_off, P, C, work, acc)
-    w = acc[4]
     q = y[1]
     qd = y[2]
-    wd = acc[0]
-    qdd = acc[1]
-    M = acc[3]
+    _ok, wd, qdd, N, M, w = accel_jit(t, y[0], q, qd, mode, s, sched_off, P, C)
     row[O_T] = t
     row[O_OMEGA] = w
     row[O_TORQUE] = M
-    row[O_TENSION] = acc[2]
+    row[O_TENSION] = N
     row[O_POWER] = abs(M * w)
     row[O_ENERGY] = y[3]
     row[O_PHASE] = mode
@@ -333,7 +314,7 @@ def outputs_jit(t, y, mode, s, sched_off, P, C, work, acc, row):
     wcd = (num_d * den - num * den_d) / (den * den)
     row[O_OMEGA_C_DOT] = wcd
     row[O_INERTIAL] = abs(w * w / wcd) if wcd != 0.0 else nan
-    wf = flywheel_rate_jit(P, y)
+    wf = flywheel_rate_jit(P, y[4])
     if P[P_JF] > 0.0:
         row[O_OMEGA_F] = wf
         row[O_POWER_F] = abs(M * wf)
@@ -342,3 +323,21 @@ def outputs_jit(t, y, mode, s, sched_off, P, C, work, acc, row):
         row[O_POWER_F] = nan
     row[O_POWER_M] = abs(M * (w - wf))
     row[O_ENERGY_M] = y[5]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rhs_call_jit(t, y, mode, s, sched_off, P, C, dy):
+    """:func:`rhs_jit` as a function of its own (for the calls outside the step)."""
+    return rhs_jit(t, y, mode, s, sched_off, P, C, dy)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def outputs_call_jit(t, y, mode, s, sched_off, P, C, row):
+    """:func:`outputs_jit` as a function of its own (for the calls outside the sampling)."""
+    outputs_jit(t, y, mode, s, sched_off, P, C, row)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def release_call_jit(t, y, s, sched_off, P, C):
+    """:func:`release_value_jit` as a function of its own (restarts and phase changes)."""
+    return release_value_jit(t, y, s, sched_off, P, C)

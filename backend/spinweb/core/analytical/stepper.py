@@ -10,10 +10,10 @@ from .._numba import njit
 from .layout import (
     NY,
 )
-from .model import rhs_jit
+from .model import rhs_call_jit
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def err_norm_jit(v, sc):
     acc = 0.0
     for i in range(NY):
@@ -22,8 +22,8 @@ def err_norm_jit(v, sc):
     return math.sqrt(acc / NY)
 
 
-@njit(cache=True, nogil=True)
-def initial_step_jit(t, y, f0, mode, s, sched_off, P, C, work, acc, atol, rtol, h_max):
+@njit(cache=True, nogil=True, error_model="numpy")
+def initial_step_jit(t, y, f0, mode, s, sched_off, P, C, atol, rtol, h_max):
     """Starting step size (Hairer's HINIT for a 5th-order method)."""
     sc = np.empty(NY)
     for i in range(NY):
@@ -39,7 +39,7 @@ def initial_step_jit(t, y, f0, mode, s, sched_off, P, C, work, acc, atol, rtol, 
     f1 = np.empty(NY)
     for i in range(NY):
         y1[i] = y[i] + h0 * f0[i]
-    rhs_jit(t + h0, y1, mode, s, sched_off, P, C, work, acc, f1)
+    rhs_call_jit(t + h0, y1, mode, s, sched_off, P, C, f1)
     df = np.empty(NY)
     for i in range(NY):
         df[i] = f1[i] - f0[i]

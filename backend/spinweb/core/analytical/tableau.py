@@ -4,6 +4,8 @@ dense-output weights ``D``, and the step-size controller's constants."""
 
 from __future__ import annotations
 
+import numpy as np
+
 SAFETY = 0.9  # step-size safety factor of the controller
 FAC_MIN = 0.2  # least step ratio after a step
 FAC_MAX = 10.0  # largest step ratio after a step
@@ -48,3 +50,18 @@ D1, D3, D4, D5, D6, D7 = (
     -1453857185.0 / 822651844.0,
     69997945.0 / 29380423.0,
 )
+
+#: The stage coefficients as one table: stage j (1..6) evaluates at t + STAGE_C[j] h the state
+#: y + h * sum(STAGE_A[j, l] * k_l for l < j); row 6 is the 5th-order solution (FSAL).
+STAGE_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [A21, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [A31, A32, 0.0, 0.0, 0.0, 0.0],
+        [A41, A42, A43, 0.0, 0.0, 0.0],
+        [A51, A52, A53, A54, 0.0, 0.0],
+        [A61, A62, A63, A64, A65, 0.0],
+        [A71, 0.0, A73, A74, A75, A76],
+    ]
+)
+STAGE_C = np.array([0.0, C2, C3, C4, C5, 1.0, 1.0])
