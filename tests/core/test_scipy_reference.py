@@ -23,6 +23,8 @@ CASES = {
     "spin_up": (Control("spin_up", omega_max=W0, ramp_time=75.0), 0.0, 150.0),
     "uncontrolled": (Control("none"), W0, 45.0),
     "scheduled": (Control("scheduled", torque=200.0, until_fraction=0.4), W0, 200.0),
+    # the torque stops at L = H, the coil-off: the law must switch off there too
+    "scheduled_to_coil_off": (Control("scheduled", torque=200.0, until_fraction=1.0), W0, 200.0),
 }
 
 
@@ -45,6 +47,21 @@ def test_agrees_with_independent_integration(case, arm_model):
         err = np.max(np.abs(a - b)) / scale
         assert err < AGREE, f"{case}/{arm_model}/{key}: {err:.2e}"
     np.testing.assert_array_equal(ours.series["phase"], ref["phase"])
+
+
+@pytest.mark.parametrize("arm_model", ["paper", "lagrange"])
+def test_scheduled_law_until_full_length_stops_at_coil_off(arm_model):
+    """``until_fraction = 1``: L reaches H exactly at the coil-off, where the free phase
+    starts with L = H; the law switches off there (its switching function is already 0 when
+    the free phase starts, so it cannot fall to 0 later)."""
+    ctl, w0, t_end = CASES["scheduled_to_coil_off"]
+    res = simulate(paper_system(arm_model=arm_model), ctl, t_end=t_end, omega_0=w0, samples=201)
+    s = res.summary
+    assert s["t_coil_off"] is not None and s["t_coil_off"] < t_end
+    assert s["t_torque_off"] == pytest.approx(s["t_coil_off"], rel=1e-9)
+    t, torque = res.series["t"], res.series["torque"]
+    assert np.all(torque[t > s["t_coil_off"]] == 0.0)
+    assert np.all(torque[t < s["t_coil_off"]] == 200.0)
 
 
 def test_default_rtol_agrees_too():
