@@ -4,11 +4,12 @@ output (:mod:`.events`, :mod:`.dense`), the uniform output grid sampled from it,
 phase changes and criteria verdicts applied at terminal events.
 
 ``integrate_jit`` is the loop; its parts (the restart, the step, the events, the sampling, the
-phase changes) are helpers compiled with ``inline="always"``: numba inlines them into the loop
-before its reference-count pruning, so the split costs nothing at run time (as plain calls,
-each with its array arguments' reference counts, an earlier split ran 12-15 % slower;
-docs/benchmarks.md). The physics below them (:mod:`.model`) returns scalars and tuples, so
-the step allocates nothing and touches no work arrays.
+phase changes, the end) are helpers compiled with ``inline="always"``: numba inlines them
+into the loop before it prunes reference counts, so the split costs nothing at run time (as
+plain calls, each counting the references of its array arguments, an earlier split ran
+12-15 % slower). The physics of a step (:func:`.model.deriv_jit`, inlined too) takes scalars
+and returns a tuple, and the parameters travel as a tuple (:func:`.model.params_jit`): a
+step then allocates nothing and counts no references (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -94,11 +95,10 @@ from .model import (
     deriv_jit,
     flywheel_rate_jit,
     held_inertia_jit,
-    outputs_call_jit,
     outputs_jit,
     params_jit,
-    release_call_jit,
-    rhs_call_jit,
+    release_value_jit,
+    rhs_jit,
 )
 from .stepper import initial_step_jit
 from .tableau import (
@@ -160,11 +160,11 @@ def restart_jit(t, y, mode, s, sched_off, P, C, K, t1, atol, rtol, h_max, k1, g_
     if schedule_over_jit(mode, s, y[1], sched_off, P, C):
         sched_off = True
         info[I_T_SCHED_OFF] = t
-    if mode == HELD and release_call_jit(t, y, s, sched_off, P, C) <= 0.0:
+    if mode == HELD and release_value_jit(t, y, s, sched_off, P, C) <= 0.0:
         mode = COILED
         y[2] = 0.0
         info[I_N_RELEASE] += 1
-    ok, _N, _M, _w = rhs_call_jit(t, y, mode, s, sched_off, P, C, k1)
+    ok, _N, _M, _w = rhs_jit(t, y, mode, s, sched_off, P, C, k1)
     if not ok:
         return mode, sched_off, 0.0, STATUS_SINGULAR
     h = initial_step_jit(t, y, k1, mode, s, sched_off, P, C, atol, rtol, h_max)
@@ -350,7 +350,7 @@ def phase_change_jit(k_term, t, y, mode, s, sched_off, P, C, row, info):
         info[I_N_COILBACK] += 1
     elif k_term == E_STOP:
         # inelastic stop at L_0; angular momentum kept: omega jumps to h / J_held
-        outputs_call_jit(t, y, mode, s, sched_off, P, C, row)
+        outputs_jit(t, y, mode, s, sched_off, P, C, row)
         h_before = row[O_ANG_MOM]
         y[1] = s * (P[P_H] - P[P_L0]) / P[P_RH]
         y[2] = 0.0
@@ -358,7 +358,7 @@ def phase_change_jit(k_term, t, y, mode, s, sched_off, P, C, row, info):
             y[0] = h_before / held_inertia_jit(P, P[P_L0])
         mode = HELD
         info[I_N_STOP] += 1
-        if release_call_jit(t, y, s, sched_off, P, C) <= 0.0:
+        if release_value_jit(t, y, s, sched_off, P, C) <= 0.0:
             mode = COILED
             info[I_N_RELEASE] += 1
     elif k_term == E_RELEASE:
@@ -422,7 +422,7 @@ def integrate_jit(
         sched_off = True
         info[I_T_SCHED_OFF] = 0.0
     if n_grid > 0 and t_grid[0] <= 0.0:  # sample the start
-        outputs_call_jit(0.0, y, mode, s, sched_off, p, C, row)
+        outputs_jit(0.0, y, mode, s, sched_off, p, C, row)
         for j in range(NOUT):
             out[0, j] = row[j]
         k_out = 1
@@ -518,18 +518,24 @@ def integrate_jit(
     if judged and info[I_CRIT] == CRIT_NONE and status == STATUS_OK:
         info[I_CRIT] = CRIT_SUCCESS if math.isfinite(t1) else CRIT_NOT_DEPLOYED
         info[I_T_CRIT] = t
-    info[I_ENERGY_HUB] = y[3]
-    info[I_ENERGY_M] = y[5]
-    info[I_INT_M] = y[4]
     info[I_STATUS] = status
-    info[I_T_REACHED] = t
     info[I_NSTEPS] = nsteps
     info[I_NREJECT] = nreject
     info[I_NFEV] = nfev
-    # remaining grid point exactly at t_end after a terminal event at t_end
-    if status == STATUS_OK:
-        while k_out < n_grid and t_grid[k_out] <= t_end * (1.0 + 1e-14):
-            outputs_call_jit(t_grid[k_out], y, mode, s, sched_off, p, C, row)
+    return finish_jit(t, y, mode, s, sched_off, p, C, t_end, t_grid, k_out, row, out, info)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+def finish_jit(t, y, mode, s, sched_off, P, C, t_end, t_grid, k_out, row, out, info):
+    """The end state into ``info``, and the grid point exactly at t_end after a terminal
+    event at t_end; returns the number of rows written."""
+    info[I_ENERGY_HUB] = y[3]
+    info[I_ENERGY_M] = y[5]
+    info[I_INT_M] = y[4]
+    info[I_T_REACHED] = t
+    if info[I_STATUS] == STATUS_OK:
+        while k_out < t_grid.shape[0] and t_grid[k_out] <= t_end * (1.0 + 1e-14):
+            outputs_jit(t_grid[k_out], y, mode, s, sched_off, P, C, row)
             for j in range(NOUT):
                 out[k_out, j] = row[j]
             k_out += 1
@@ -540,6 +546,6 @@ def integrate_jit(
 def initial_mode_jit(y0, mode0, s0, P, C):
     """HELD if the coiled equations with phi_dot = 0 wind the arm at t = 0, else ``mode0``."""
     sched_off = schedule_over_jit(mode0, s0, y0[1], False, P, C)
-    if release_call_jit(0.0, y0, s0, sched_off, P, C) > 0.0:
+    if release_value_jit(0.0, y0, s0, sched_off, P, C) > 0.0:
         return HELD
     return mode0

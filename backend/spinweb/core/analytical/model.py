@@ -2,12 +2,13 @@
 3x3 system in (d omega/dt, q_ddot, N) or, when the hub rate is prescribed (``spin_up``),
 in (M, q_ddot, N), the state derivative and the output row of a sample.
 
-The functions take the state as scalars or a 6-array and return scalars or tuples (no work
-arrays), and are compiled with ``inline="always"``: numba inlines them into the integrator's
-step, where the whole evaluation then runs without a call or a reference count
-(:mod:`.driver`). The few calls outside the step (restarts, the starting step, phase changes)
-go through the ``*_call_jit`` functions, compiled on their own, so that the integrator holds
-only one inlined copy of each.
+The physics takes the state as scalars and returns scalars or tuples (no work arrays); its
+parts are compiled with ``inline="always"``, so that :func:`deriv_jit` is one piece of
+straight code. The integrator's step inlines :func:`deriv_jit` itself (six evaluations a
+step, then without a call or a reference count: :mod:`.driver`); the output row
+(:func:`outputs_jit`), the release test (:func:`release_value_jit`) and :func:`rhs_jit`
+(restarts) are functions of their own: inlined too, each would cost the integrator some
+seconds of compile time more for a few per cent of run time (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -210,7 +211,7 @@ def deriv_jit(t, w, q, qd, int_m, mode, s, sched_off, P, C):
     return ok, wd, qd, qdd, abs(M * om), M, abs(M * (om - wf)), N, M, om
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def rhs_jit(t, y, mode, s, sched_off, P, C, dy):
     """dy/dt of the state into ``dy``; returns (ok, N, M, omega): ok False if singular,
     the tension [N], the torque [N m] and the hub rate [rad/s] at this state."""
@@ -235,14 +236,14 @@ def flywheel_rate_jit(P, int_m):
     return 0.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def release_value_jit(t, y, s, sched_off, P, C):
     """s * phi_ddot of the coiled equations with phi_dot = 0: > 0 winds, <= 0 unwinds."""
     _ok, _wd, qdd, _N, _M, _w = accel_jit(t, y[0], y[1], 0.0, COILED, s, sched_off, P, C)
     return s * qdd
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def outputs_jit(t, y, mode, s, sched_off, P, C, row):
     """One output row (columns O_*) at the state y."""
     r = P[P_RH]
@@ -323,21 +324,3 @@ def outputs_jit(t, y, mode, s, sched_off, P, C, row):
         row[O_POWER_F] = nan
     row[O_POWER_M] = abs(M * (w - wf))
     row[O_ENERGY_M] = y[5]
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def rhs_call_jit(t, y, mode, s, sched_off, P, C, dy):
-    """:func:`rhs_jit` as a function of its own (for the calls outside the step)."""
-    return rhs_jit(t, y, mode, s, sched_off, P, C, dy)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def outputs_call_jit(t, y, mode, s, sched_off, P, C, row):
-    """:func:`outputs_jit` as a function of its own (for the calls outside the sampling)."""
-    outputs_jit(t, y, mode, s, sched_off, P, C, row)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def release_call_jit(t, y, s, sched_off, P, C):
-    """:func:`release_value_jit` as a function of its own (restarts and phase changes)."""
-    return release_value_jit(t, y, s, sched_off, P, C)

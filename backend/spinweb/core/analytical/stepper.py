@@ -10,7 +10,7 @@ from .._numba import njit
 from .layout import (
     NY,
 )
-from .model import rhs_call_jit
+from .model import rhs_jit
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -39,7 +39,7 @@ def initial_step_jit(t, y, f0, mode, s, sched_off, P, C, atol, rtol, h_max):
     f1 = np.empty(NY)
     for i in range(NY):
         y1[i] = y[i] + h0 * f0[i]
-    rhs_call_jit(t + h0, y1, mode, s, sched_off, P, C, f1)
+    rhs_jit(t + h0, y1, mode, s, sched_off, P, C, f1)
     df = np.empty(NY)
     for i in range(NY):
         df[i] = f1[i] - f0[i]
