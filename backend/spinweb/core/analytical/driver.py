@@ -545,7 +545,8 @@ def finish_jit(t, y, mode, s, sched_off, P, C, t_end, t_grid, k_out, row, out, i
 @njit(cache=True, nogil=True, error_model="numpy")
 def initial_mode_jit(y0, mode0, s0, P, C):
     """HELD if the coiled equations with phi_dot = 0 wind the arm at t = 0, else ``mode0``."""
-    sched_off = schedule_over_jit(mode0, s0, y0[1], False, P, C)
-    if release_value_jit(0.0, y0, s0, sched_off, P, C) > 0.0:
+    p = params_jit(P)
+    sched_off = schedule_over_jit(mode0, s0, y0[1], False, p, C)
+    if release_value_jit(0.0, y0, s0, sched_off, p, C) > 0.0:
         return HELD
     return mode0
