@@ -121,10 +121,8 @@ from .tableau import (
     STAGE_C,
 )
 
-INLINE = "always"  # the helpers of integrate_jit are inlined into it (module docstring)
 
-
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def reset_info_jit(info):
     """Counters to 0, first times to NaN, running minima to +inf."""
     for i in range(I_SIZE):
@@ -140,7 +138,7 @@ def reset_info_jit(info):
     info[I_OMEGA_MIN] = np.inf
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def schedule_over_jit(mode, s, q, sched_off, P, C):
     """True while the ``scheduled`` law is still on although L is at or past its fraction
     of H: at a restart (after a phase change at that length, e.g. the coil-off at L = H with
@@ -150,7 +148,7 @@ def schedule_over_jit(mode, s, q, sched_off, P, C):
     return C[C_UNTIL_FRACTION] * P[P_H] - arm_length_jit(P, mode, s, q) <= 0.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def restart_jit(t, y, mode, s, sched_off, P, C, K, t1, atol, rtol, h_max, k1, g_old, info):
     """Start (again) at t after a phase change, a law change or a breakpoint: release a held
     arm that now unwinds, switch off a finished schedule, evaluate k1, the starting step and
@@ -174,7 +172,7 @@ def restart_jit(t, y, mode, s, sched_off, P, C, K, t1, atol, rtol, h_max, k1, g_
     return mode, sched_off, h, STATUS_OK
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def dp_step_jit(t, h, y, mode, s, sched_off, P, C, ks, ytmp, ynew):
     """One Dormand-Prince 5(4) step from (t, y) with ks[0] = f(t, y): the stages ks[1..6]
     (ks[6] = f at the new state, FSAL) and the 5th-order ynew. Returns the tension, torque
@@ -201,7 +199,7 @@ def dp_step_jit(t, h, y, mode, s, sched_off, P, C, ks, ytmp, ynew):
     return N7, M7, w7
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def step_error_jit(h, y, ynew, ks, atol, rtol):
     """The scaled RMS error of the step (Hairer's norm); inf if the step is not finite."""
     acc = 0.0
@@ -220,7 +218,7 @@ def step_error_jit(h, y, ynew, ks, atol, rtol):
     return math.sqrt(acc / NY)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def dense_coeffs_jit(h, y, ynew, ks, rc):
     """The dense-output coefficients rc of an accepted step (:func:`.dense.dense_jit`)."""
     for i in range(NY):
@@ -236,7 +234,7 @@ def dense_coeffs_jit(h, y, ynew, ks, rc):
         )  # fmt: skip
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def crossings_jit(rc, t_old, h, g_old, g_new, mode, s, sched_off, P, C, K, t1, g_tmp, yb, tx):
     """Where each event function fell to <= 0 in the step (tx[k]; NaN: it did not), and the
     earliest terminal one (k_term, t_term); k_term = -1 and t_term = t_old + h if none."""
@@ -265,7 +263,7 @@ def crossings_jit(rc, t_old, h, g_old, g_new, mode, s, sched_off, P, C, K, t1, g
     return k_term, t_term
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def passing_events_jit(tx, t_stop, judged, K, t1, t_end, info):
     """Record the non-terminal events (hub reversal, deployed, coil-back) up to t_stop;
     the first ``deployed`` sets t1 and, for a judged run, the horizon. Returns (t1, t_end)."""
@@ -289,7 +287,7 @@ def passing_events_jit(tx, t_stop, judged, K, t1, t_end, info):
     return t1, t_end
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def sample_jit(t_grid, k_out, t_stop, cut, rc, t_old, h, ynew, mode, s, sched_off, P, C, yb,
                row, out, info):  # fmt: skip
     """Output rows on the grid up to t_stop from the step's dense output (the step's own
@@ -312,7 +310,7 @@ def sample_jit(t_grid, k_out, t_stop, cut, rc, t_old, h, ynew, mode, s, sched_of
     return k_out
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def step_end_extremes_jit(t_new, ynew, N7, M7, w7, P, info):
     """Extremes between the samples, from the step end's (FSAL) evaluation."""
     if N7 < info[I_TENSION_MIN]:
@@ -327,7 +325,7 @@ def step_end_extremes_jit(t_new, ynew, N7, M7, w7, P, info):
     info[I_POWER_M_PEAK] = max(info[I_POWER_M_PEAK], abs(M7 * (w7 - wf7)))
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def phase_change_jit(k_term, t, y, mode, s, sched_off, P, C, row, info):
     """Apply the terminal event k_term at t to the state y: the new (mode, s, sched_off,
     stopped), stopped True for a criteria verdict."""
@@ -525,7 +523,7 @@ def integrate_jit(
     return finish_jit(t, y, mode, s, sched_off, p, C, t_end, t_grid, k_out, row, out, info)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline=INLINE)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def finish_jit(t, y, mode, s, sched_off, P, C, t_end, t_grid, k_out, row, out, info):
     """The end state into ``info``, and the grid point exactly at t_end after a terminal
     event at t_end; returns the number of rows written."""
