@@ -74,6 +74,7 @@ from .layout import (
     I_TORQUE_PEAK,
     K_ENABLED,
     K_HORIZON,
+    K_SIZE,
     N_TERMINAL,
     NEV,
     NOUT,
@@ -385,7 +386,7 @@ def integrate_jit(
     Returns the number of output rows written (all of them on success).
     """
     p = params_jit(P)  # tuples: the inlined physics then counts no references
-    kc = (K[0], K[1], K[2])
+    kc = (K[0], K[1], K[2])  # K_SIZE == 3 (checked below)
     t_end = t_final
     t1 = np.nan
     judged = kc[K_ENABLED] > 0.5
@@ -538,6 +539,10 @@ def finish_jit(t, y, mode, s, sched_off, P, C, t_end, t_grid, k_out, row, out, i
                 out[k_out, j] = row[j]
             k_out += 1
     return k_out
+
+
+if K_SIZE != 3:  # pragma: no cover - integrate_jit names every slot of the criteria
+    raise ImportError("integrate_jit must list every K_* slot of the criteria array")
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

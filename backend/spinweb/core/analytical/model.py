@@ -54,6 +54,7 @@ from .layout import (
     P_N,
     P_OMEGA0,
     P_RH,
+    P_SIZE,
     P_WF0,
 )
 
@@ -62,6 +63,10 @@ from .layout import (
 def params_jit(P):
     """The parameter array as a tuple (the physics reads either; a tuple is passed by value)."""
     return (P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12])
+
+
+if P_SIZE != 13:  # pragma: no cover - params_jit names every slot of the layout
+    raise ImportError("params_jit must list every P_* slot of the parameter array")
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
