@@ -171,7 +171,10 @@ def test_runner_runs_an_fe_ensemble_to_results(local):
     jid = local.submit("fe_ensemble", {"fe": fe_params(t_end=4, samples=21), "members": 3})
     job = local.job(jid)
     assert job["kind"] == "fe_ensemble" and job["estimate"]["members"] == 3
-    assert local.runner.run(jid) == "succeeded"
+    assert local.runner.run(jid) is None  # fanned out: one task per member
+    for t in local.store.tasks(jid):
+        assert local.runner.run_task(t.id) == "succeeded"
+    assert local.runner.run(jid) == "succeeded"  # the aggregate
     detail = local.client.get(f"/api/v1/jobs/{jid}").json()
     assert detail["params"]["perturbation"] == 1e-9  # the default, stored with the job
     res = local.client.get(f"/api/v1/jobs/{jid}/result").json()

@@ -15,9 +15,9 @@ A worker that receives "run job <id>":
    that reason). The job's status follows the result's ``status``, and the reason of a
    failure its ``failure`` (data, not words of the message).
 
-A job of a kind that fans out (``dispersion``) runs as tasks instead: its first attempt
-splits it into chunks and hands it over to one queued task per chunk (``run task <id>``), and
-the worker is free at once; each task is claimed, heartbeats and ends like a job
+A job of a kind that fans out (``dispersion``, ``fe_ensemble``) runs as tasks instead: its
+first attempt splits it into chunks and hands it over to one queued task per chunk (``run task
+<id>``), and the worker is free at once; each task is claimed, heartbeats and ends like a job
 (:meth:`Runner.run_task`), and the task end that completes the set queues the job again, so
 that its next attempt makes the aggregate from every chunk's stored members
 (:mod:`spinweb.jobs.db.tasks`). No attempt waits on a worker for other tasks, so one worker
@@ -74,7 +74,7 @@ def worker_name() -> str:
 
 
 def job_threads(settings: Settings) -> int:
-    """Threads of one sizing or fe_ensemble job."""
+    """Threads of one sizing or optimize job (or of the job kinds run in one process)."""
     if settings.job_threads:
         return settings.job_threads
     return max(1, (os.cpu_count() or 1) // max(1, settings.workers))

@@ -1,9 +1,11 @@
 """Use cases of the FE model: one run (jobs of kind ``fe``, ``spinweb fe``), an ensemble
-(kind ``fe_ensemble``, ``spinweb fe --ensemble``) and the size of either before it runs."""
+(``spinweb fe --ensemble`` in one process; the job kind ``fe_ensemble`` fanned out over the
+queue's workers, one member per task: :func:`ensemble_plan`, :func:`ensemble_chunk`,
+:func:`ensemble_aggregate`) and the size of either before it runs."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -105,6 +107,46 @@ def fe_ensemble(
             workers=workers,
             progress=progress,
             cancel=cancel,
+        )
+
+
+# ---- the ensemble's fan-out (job kind ``fe_ensemble``: one member per task) ----------------
+
+
+def ensemble_plan(req: FEEnsembleRequest, chunk: int) -> list[tuple[int, int]]:
+    """The tasks of an ensemble job: one member each (``chunk`` is the analytical
+    dispersion's and does not apply)."""
+    return [(k, k + 1) for k in range(req.members)]
+
+
+def ensemble_chunk(
+    req: FEEnsembleRequest,
+    start: int,
+    stop: int,
+    worker: str,
+    cancel: Callable[[], bool] | None = None,
+) -> list[dict[str, Any]]:
+    """Members ``start .. stop - 1`` of the ensemble run here, each recording ``worker``:
+    their records (fewer when ``cancel()`` stopped one)."""
+    with reported():
+        return core_fe.run_members(
+            fe_params(req.fe, ("fe",)),
+            req.members,
+            req.perturbation,
+            range(start, stop),
+            worker=worker,
+            cancel=cancel,
+        )
+
+
+def ensemble_aggregate(
+    req: FEEnsembleRequest, records: Iterable[Any], cancelled: bool = False
+) -> EnsembleResult:
+    """The ensemble's result from every member's record (with ``cancelled``: of the members
+    that ran before a cancel, the others counted as cancelled)."""
+    with reported():
+        return core_fe.ensemble_result(
+            fe_params(req.fe, ("fe",)), req.members, req.perturbation, records, cancelled
         )
 
 

@@ -2,10 +2,11 @@
 and for the worker (run it): adding a kind is one request model in
 :mod:`spinweb.schemas.jobs`, one service function, and one :class:`JobKind` here.
 
-A kind with a :class:`FanOut` (``dispersion``) is not run as one job: the worker that takes
-it splits it into chunks (:func:`fan_out_plan`), every chunk runs as a task of its own on any
-worker (:func:`run_task`), and the job's last attempt makes the result from every chunk's
-records (:func:`aggregate_job`); the job queue keeps the books (``spinweb.jobs``)."""
+A kind with a :class:`FanOut` (``dispersion``, ``fe_ensemble``) is not run as one job: the
+worker that takes it splits it into chunks (:func:`fan_out_plan`), every chunk runs as a task
+of its own on any worker (:func:`run_task`), and the job's last attempt makes the result from
+every chunk's records (:func:`aggregate_job`); the job queue keeps the books
+(``spinweb.jobs``)."""
 
 from __future__ import annotations
 
@@ -27,7 +28,15 @@ from .dispersion import aggregate_members, plan, run_chunk
 from .dispersion import dispersion as run_dispersion
 from .dispersion import estimate as dispersion_estimate
 from .errors import under
-from .fe import estimate_fe, estimate_fe_ensemble, fe, fe_ensemble
+from .fe import (
+    ensemble_aggregate,
+    ensemble_chunk,
+    ensemble_plan,
+    estimate_fe,
+    estimate_fe_ensemble,
+    fe,
+    fe_ensemble,
+)
 from .optimal import optimize, optimize_estimate, progress_text
 from .sizing import cell_estimate, sizing, sizing_inputs
 
@@ -123,7 +132,8 @@ KINDS: dict[str, JobKind] = {
     "fe": JobKind(lambda req, limits: estimate_fe(req, limits.max_fe_node_steps), _run_fe),
     "fe_ensemble": JobKind(
         lambda req, limits: estimate_fe_ensemble(req, limits.max_fe_node_steps),
-        _run_fe_ensemble,
+        _run_fe_ensemble,  # in one job (a fan-out's reference); the queue fans it out
+        FanOut(ensemble_plan, ensemble_chunk, ensemble_aggregate),
     ),
     "sizing": JobKind(_sizing_estimate, _run_sizing),
     "optimize": JobKind(lambda req, limits: optimize_estimate(req), _run_optimize),

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from .ensemble import EnsembleResult, run_ensemble
+from .ensemble import EnsembleResult, ensemble_result, run_ensemble, run_members
 from .fold import build_model, tie_ring_index
 from .mesh import CONTACT, FREE, TIED, Model
 from .params import FEParams
@@ -60,10 +60,12 @@ __all__ = [
     "Progress",
     "Snapshots",
     "build_model",
+    "ensemble_result",
     "estimate",
     "plan",
     "run",
     "run_ensemble",
     "run_from_file",
+    "run_members",
     "tie_ring_index",
 ]

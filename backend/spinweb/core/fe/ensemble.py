@@ -8,13 +8,20 @@ the initial rate ``omega_0 (1 + k eps)`` (``k eps`` rad/s when ``omega_0`` is 0;
 is the request itself), in parallel threads (the kernels release the GIL), and returns
 every member's summary, the spread of the summary numbers and the share of members that
 deployed, reversed the hub, and so on.
+
+The ensemble is the dispersion study's ``perturbation`` sampling of ``simulation.omega_0``
+(docs/dispersion.md; the study's distribution takes its values from :func:`member_rates`) with
+this module's member record, the full FE summary and series rather than a verdict. Its members
+can run anywhere: :func:`run_members` runs any of them (a job queue's task runs one) and
+returns their :func:`member_record` records, and :func:`ensemble_result` makes the result from
+every record, whichever worker ran it; :func:`run_ensemble` is the same in one process.
 """
 
 from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -150,6 +157,127 @@ def _spread(values: list[Any]) -> dict[str, float | int | None]:
     }
 
 
+def member_request(p: FEParams, omega_0: float) -> FEParams:
+    """Member with initial rate ``omega_0`` [rad/s] of the ensemble of ``p``: the request with
+    that rate and no snapshots (an ensemble keeps summaries and series only)."""
+    return replace(p, omega_0=float(omega_0), snapshots=0)
+
+
+def member_record(k: int, omega_0: float, r: FEResult, worker: str | None = None) -> dict[str, Any]:
+    """What the ensemble keeps of member ``k`` (initial rate ``omega_0`` [rad/s], run
+    ``r``): its status, message, the :data:`STATISTICS` and :data:`FLAGS` of its summary,
+    its warnings, the worker that ran it (``None`` in one process) and its :data:`SERIES`
+    (``series``, one list per key). JSON-ready, exact through JSON."""
+    summary = {key: r.summary.get(key) for key in (*STATISTICS, *FLAGS)}
+    return {
+        "member": int(k),
+        "omega_0": float(omega_0),
+        "status": r.status.value,
+        "failure": r.failure,
+        "message": r.message,
+        "summary": summary,
+        "warnings": list(r.warnings),
+        "worker": worker,
+        "series": {key: np.asarray(r.series[key], dtype=float).tolist() for key in SERIES},
+    }
+
+
+def run_members(
+    params: FEParams | Mapping[str, Any],
+    members: int,
+    perturbation: float,
+    indices: Iterable[int],
+    worker: str | None = None,
+    cancel: Cancel | None = None,
+) -> list[dict[str, Any]]:
+    """Members ``indices`` of the ensemble run here, one after the other: their
+    :func:`member_record` records (each naming ``worker``). A member stopped by ``cancel()``
+    and those after it are left out (the list is then shorter than ``indices``)."""
+    p = FEParams.coerce(params)
+    rates = member_rates(p.omega_0, check_members(members), check_perturbation(perturbation))
+    out: list[dict[str, Any]] = []
+    for k in indices:
+        if cancel is not None and cancel():
+            break
+        r = run(member_request(p, rates[k]), cancel=cancel)
+        if r.status == Status.CANCELLED:
+            break
+        out.append(member_record(k, rates[k], r, worker))
+    return out
+
+
+def _cancelled_record(k: int, omega_0: float) -> dict[str, Any]:
+    return {
+        "member": k,
+        "omega_0": omega_0,
+        "status": Status.CANCELLED.value,
+        "failure": None,
+        "message": "Cancelled before this member ran.",
+        "summary": dict.fromkeys((*STATISTICS, *FLAGS)),
+        "warnings": [],
+        "worker": None,
+        "series": {},
+    }
+
+
+def ensemble_result(
+    params: FEParams | Mapping[str, Any],
+    members: int,
+    perturbation: float,
+    records: Iterable[Mapping[str, Any]],
+    cancelled: bool = False,
+) -> EnsembleResult:
+    """The ensemble's result from its members' :func:`member_record` records, each exactly once
+    (any order): a pure function of the request and the records, whichever process or worker
+    ran each member. With ``cancelled``, members without a record count as cancelled (else a
+    missing or repeated member is a ``ValueError``)."""
+    p = FEParams.coerce(params)
+    n = check_members(members)
+    eps = check_perturbation(perturbation)
+    rates = member_rates(p.omega_0, n, eps)
+    by_index: dict[int, Mapping[str, Any]] = {}
+    for rec in records:
+        k = int(rec["member"])
+        if not 0 <= k < n or k in by_index:
+            raise ValueError(f"member {k} is out of range or recorded twice")
+        by_index[k] = rec
+    missing = [k for k in range(n) if k not in by_index]
+    if missing and not cancelled:
+        raise ValueError(f"members without a record: {missing[:5]}")
+    recs = [by_index.get(k) or _cancelled_record(k, rates[k]) for k in range(n)]
+    out_members = [{k: v for k, v in rec.items() if k != "series"} for rec in recs]
+    ok = [m for m in out_members if m["status"] == "succeeded"]
+    statistics = {k: _spread([m["summary"][k] for m in ok]) for k in STATISTICS}
+    fractions: dict[str, float | None] = {
+        k: (sum(1 for m in ok if m["summary"][k]) / len(ok)) if ok else None for k in FLAGS
+    }
+    t = output_grid(p.t_end, p.samples)
+    series: dict[str, np.ndarray] = {"t": t}
+    for key in SERIES:
+        rows = np.full((n, p.samples), np.nan)
+        for k, rec in enumerate(recs):
+            s = rec["series"].get(key)
+            if s is not None:  # JSON writes NaN as null
+                v = np.array([np.nan if x is None else x for x in s], dtype=float)
+                rows[k, : v.shape[0]] = v
+        series[key] = rows
+    statuses = {m["status"] for m in out_members}
+    failure = None
+    if statuses == {"succeeded"}:
+        status, message = Status.SUCCEEDED, f"All {n} members reached t_end."
+    elif "cancelled" in statuses:
+        status = Status.CANCELLED
+        message = f"Cancelled; {len(ok)} of {n} members had reached t_end."
+    else:
+        bad = next(m for m in out_members if m["status"] != "succeeded")
+        status, failure = Status.FAILED, "member_failed"
+        message = f"{n - len(ok)} of {n} members failed; member {bad['member']}: {bad['message']}"
+    inputs = {**p.as_dict(), "members": n, "perturbation": eps}
+    return EnsembleResult(
+        status, message, out_members, statistics, fractions, series, inputs, failure
+    )
+
+
 def run_ensemble(
     params: FEParams | Mapping[str, Any],
     members: int = DEFAULT_MEMBERS,
@@ -158,11 +286,13 @@ def run_ensemble(
     progress: Progress | None = None,
     cancel: Cancel | None = None,
 ) -> EnsembleResult:
-    """Run ``members`` copies of an FE request with perturbed initial rates (module doc).
+    """Run ``members`` copies of an FE request with perturbed initial rates (module doc), in
+    this process.
 
     ``workers`` threads run members at once (default: the machine's cores, at most
     ``members``); ``progress(fraction, message)`` reports the members' mean progress,
-    ``cancel()`` stops every member at its next check.
+    ``cancel()`` stops every member at its next check. The members are those of the job
+    queue's fan-out (:func:`run_members`, :func:`ensemble_result`), bit for bit.
     """
     p = FEParams.coerce(params)
     n = check_members(members)
@@ -188,9 +318,7 @@ def run_ensemble(
                 finished = sum(1 for f in done if f >= 1.0)
                 progress(total, f"{finished} of {n} members done; member {k}: {message}")
 
-        # no snapshots: the ensemble keeps summaries and series only (memory of n members)
-        member = replace(p, omega_0=rates[k], snapshots=0)
-        return run(member, progress=report, cancel=is_cancelled)
+        return run(member_request(p, rates[k]), progress=report, cancel=is_cancelled)
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
         futures = [pool.submit(one, k) for k in range(n)]
@@ -207,45 +335,5 @@ def run_ensemble(
             stopped.set()
             raise
 
-    out_members: list[dict[str, Any]] = []
-    for k, r in enumerate(results):
-        summary = {key: r.summary.get(key) for key in (*STATISTICS, *FLAGS)}
-        out_members.append(
-            {
-                "member": k,
-                "omega_0": rates[k],
-                "status": r.status.value,
-                "failure": r.failure,
-                "message": r.message,
-                "summary": summary,
-                "warnings": list(r.warnings),
-            }
-        )
-    ok = [m for m in out_members if m["status"] == "succeeded"]
-    statistics = {k: _spread([m["summary"][k] for m in ok]) for k in STATISTICS}
-    fractions: dict[str, float | None] = {
-        k: (sum(1 for m in ok if m["summary"][k]) / len(ok)) if ok else None for k in FLAGS
-    }
-    t = output_grid(p.t_end, p.samples)
-    series: dict[str, np.ndarray] = {"t": t}
-    for key in SERIES:
-        rows = np.full((n, p.samples), np.nan)
-        for k, r in enumerate(results):
-            s = r.series[key]
-            rows[k, : s.shape[0]] = s
-        series[key] = rows
-    statuses = {m["status"] for m in out_members}
-    failure = None
-    if statuses == {"succeeded"}:
-        status, message = Status.SUCCEEDED, f"All {n} members reached t_end."
-    elif "cancelled" in statuses:
-        status = Status.CANCELLED
-        message = f"Cancelled; {len(ok)} of {n} members had reached t_end."
-    else:
-        bad = next(m for m in out_members if m["status"] != "succeeded")
-        status, failure = Status.FAILED, "member_failed"
-        message = f"{n - len(ok)} of {n} members failed; member {bad['member']}: {bad['message']}"
-    inputs = {**p.as_dict(), "members": n, "perturbation": eps}
-    return EnsembleResult(
-        status, message, out_members, statistics, fractions, series, inputs, failure
-    )
+    records = [member_record(k, rates[k], r) for k, r in enumerate(results)]
+    return ensemble_result(p, n, eps, records)
