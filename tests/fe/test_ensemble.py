@@ -141,3 +141,34 @@ def test_two_step_attached_nodes_count_the_full_model():
     rise = np.diff(a[(t > 2.5) & (t < 3.5)]).max()  # the release: nodes leave, none jump on
     assert rise <= 4, a
     assert r.summary["nodes_wound_back"] <= 4
+
+
+def test_the_ensemble_is_the_studys_perturbation_sampling_of_omega_0():
+    """A dispersion study of ``simulation.omega_0`` with ``sampling: "perturbation"`` has the
+    ensemble's members: the same initial rates, and member for member the same FE runs (the
+    study's figures are the ensemble's summary numbers, bit for bit)."""
+    from spinweb.core.dispersion import Study, evaluate_members
+    from spinweb.core.fe import FEParams
+
+    p = small()
+    st = Study.from_dict(
+        {
+            "model": "fe",
+            "base": p,
+            "dispersed": [
+                {"path": "simulation.omega_0", "distribution": "perturbation", "step": 1e-6}
+            ],
+            "members": 3,
+            "sampling": "perturbation",
+            "criteria": {"omega_fraction": None, "coil_back": False, "taut_fraction": None},
+        }
+    )
+    e = run_ensemble(p, members=3, perturbation=1e-6, workers=1)
+    rates = member_rates(FEParams.coerce(p).omega_0, 3, 1e-6)
+    assert [st.member_inputs(k)["simulation.omega_0"] for k in range(3)] == rates
+    assert [m["omega_0"] for m in e.members] == rates
+    keys = ("omega_hub_min", "torque_peak", "power_hub_peak", "energy_hub")
+    keys += ("taut_fraction_final", "corner_radius_final")
+    for m, s in zip(evaluate_members(st, range(3)), e.members, strict=True):
+        assert {k: m.figures[k] for k in keys} == {k: s["summary"][k] for k in keys}
+    assert len({m["summary"]["omega_hub_min"] for m in e.members}) == 3  # they differ
