@@ -71,12 +71,17 @@ def test_embedded_default_runs_jobs_with_no_server(serve, tmp_path):
     s = serve(2)
     fe_id = s.api.submit("fe", fe_params(t_end=300.0, samples=61))
     sz_id = s.api.submit("sizing", sizing_params(4, 3))
-    for jid in (fe_id, sz_id):
+    ens = {"fe": fe_params(t_end=20.0, samples=21), "members": 3}
+    ens_id = s.api.submit("fe_ensemble", ens)  # one task per member, on the local workers
+    for jid in (fe_id, sz_id, ens_id):
         job = s.api.wait(jid, 90)
         assert job["status"] == "succeeded", (job, s.log.read_text()[-3000:])
         assert worker_pid(job) in s.workers()
         assert s.api.http.get(f"/api/v1/jobs/{jid}/result").status_code == 200
         assert s.api.http.get(f"/api/v1/jobs/{jid}/result?format=csv").status_code == 200
+    members = s.api.http.get(f"/api/v1/jobs/{ens_id}/result").json()["members"]
+    assert [m["status"] for m in members] == ["succeeded"] * 3
+    assert {worker_pid(m) for m in members} <= set(s.workers())  # each names its worker
     data = tmp_path / "data"
     assert (data / "spinweb.db").is_file() and (data / "queue.db").is_file()
 

@@ -71,7 +71,9 @@ def test_an_fe_ensemble_job_runs_one_member_per_task_as_run_ensemble_does(local)
     for key, rows in ref["series"].items():
         assert np.array_equal(np.array(res["series"][key], float), np.array(rows, float)), key
     csv = local.client.get(f"/api/v1/jobs/{jid}/result", params={"format": "csv"}).text
-    assert csv.splitlines()[0].startswith("member,omega_0 [rad/s],status")
+    lines = csv.splitlines()
+    assert lines[0].startswith("member,omega_0 [rad/s],status") and lines[0].endswith(",worker")
+    assert [line.rsplit(",", 1)[1] for line in lines[1:]] == [local.runner.name] * 3
 
 
 def test_cancelling_an_fe_ensemble_job_stops_the_members_not_run(local):

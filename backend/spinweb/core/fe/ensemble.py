@@ -130,14 +130,15 @@ class EnsembleResult(Result):
         }
 
     def to_csv(self) -> str:
-        """One row per member: ``member, omega_0, status`` and the :data:`STATISTICS` and
-        :data:`FLAGS` of its summary."""
+        """One row per member: ``member, omega_0, status``, the :data:`STATISTICS` and
+        :data:`FLAGS` of its summary, and the ``worker`` that ran it (empty in one process)."""
         rows = [
             {
                 "member": m["member"],
                 "omega_0": m["omega_0"],
                 "status": m["status"],
                 **{k: m["summary"].get(k) for k in (*STATISTICS, *FLAGS)},
+                "worker": m.get("worker"),
             }
             for m in self.members
         ]
