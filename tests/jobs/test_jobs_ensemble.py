@@ -4,11 +4,12 @@ that ran it; the job's progress is members done over members, a cancel stops the
 yet run, and the result is the in-process ``run_ensemble``'s, member for member.
 
 On the in-process app of ``local`` (SQLite job database, SQLite queue, the runner driven
-directly): about 2 s in all."""
+directly): about 5 s in all."""
 
 from __future__ import annotations
 
 import random
+import time
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from jobs_helpers import fe_params
 
 from spinweb.core.fe import run_ensemble
 from spinweb.core.fe.ensemble import member_rates
+from spinweb.jobs.maintenance import reap
 from spinweb.jobs.queue import pending_ids
 from spinweb.schemas.jobs import parse_job
 from spinweb.service.fe import fe_params as service_fe_params
@@ -92,3 +94,23 @@ def test_cancelling_an_fe_ensemble_job_stops_the_members_not_run(local):
     assert [m["status"] for m in res["members"]] == ["succeeded", "cancelled", "cancelled"]
     assert res["members"][0]["worker"] == local.runner.name
     assert res["statistics"]["omega_hub_min"]["n"] == 1
+
+
+def test_a_lost_workers_member_is_run_again_and_counted_once(local):
+    params = ensemble(2)
+    jid = local.submit("fe_ensemble", params)
+    assert local.runner.run(jid) is None
+    a, b = local.store.tasks(jid)
+    assert local.runner.run_task(a.id) == "succeeded"
+    token, _, _ = local.store.claim_task(b.id, "ghost:1")  # taken by a worker that dies
+    time.sleep(1.2)
+    (r,) = reap(local.store, local.huey, 1.0)
+    assert r.id == b.id and r.action == "retried"
+    assert local.store.finish_task(b.id, token, "succeeded", result="[]") == (False, None)
+    assert local.runner.run_task(b.id) == "succeeded"  # attempt 2, on a live worker
+    assert [t.attempts for t in local.store.tasks(jid)] == [1, 2]
+    assert local.runner.run(jid) == "succeeded"
+    res = local.client.get(f"/api/v1/jobs/{jid}/result").json()
+    assert [m["worker"] for m in res["members"]] == [local.runner.name] * 2
+    ref, _ = in_process(params)
+    assert res["statistics"] == ref["statistics"]  # each member exactly once
