@@ -235,7 +235,7 @@ def fe_params(t_end: float = 20.0, samples: int = 101, **over: Any) -> dict[str,
 
 
 def sizing_params(n_omega: int = 4, n_radius: int = 3) -> dict[str, Any]:
-    """A Fig. 14 grid on the paper's system; ~25 ms per cell with one thread."""
+    """A Fig. 14 grid on the paper's system; ~5 ms per cell with one thread."""
     from spinweb.schemas.system import PAPER_SYSTEM
 
     return {

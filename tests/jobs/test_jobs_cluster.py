@@ -63,20 +63,20 @@ def test_fe_job_queued_running_succeeded_with_json_and_csv(cluster):
 
 def test_sizing_job_queued_running_succeeded_with_json_and_csv(cluster):
     api = cluster.api
-    params = sizing_params(20, 10)  # 200 cells, ~5 s on one thread
+    params = sizing_params(40, 20)  # 800 cells, ~4 s on one thread (5 ms a cell)
     jid = api.submit("sizing", params)
     job, seen = _watch(api, jid, 120)
     assert job["status"] == "succeeded", job
     assert _rising(seen), seen
-    assert job["estimate"] == {"cells": 200}
+    assert job["estimate"] == {"cells": 800}
     cells = api.http.get(f"/api/v1/jobs/{jid}/result").json()["cells"]
-    assert len(cells) == 200
+    assert len(cells) == 800
     assert [(c["omega_max"], c["hub_radius"]) for c in cells[:2]] == [
         (params["omega_max"][0], params["hub_radius"][0]),
         (params["omega_max"][0], params["hub_radius"][1]),
     ]
     rows = api.http.get(f"/api/v1/jobs/{jid}/result?format=csv").text.strip().splitlines()
-    assert len(rows) == 201 and rows[0].startswith(
+    assert len(rows) == 801 and rows[0].startswith(
         "omega_max [rad/s],hub_radius [m],found,torque_max [N m]"
     )
 

@@ -132,6 +132,18 @@ STATUS_OF_CODE: dict[int, tuple[Status, str | None]] = {
 }
 
 
+#: The least value of each positive limit [its unit]: the constraints are scaled by these
+#: limits, and a limit below them (far below any hub motor, deadline or settling window a
+#: mission could state) would only overflow that scaling.
+LIMIT_MINIMA = {
+    "torque_max": 1e-3,  # [N m]
+    "power_max": 1e-3,  # [W]
+    "t_deployed_max": 1e-3,  # [s]
+    "settling_time": 1e-3,  # [s]
+    "alpha_max": 1e-9,  # [rad]
+}
+
+
 @dataclass(frozen=True)
 class Limits:
     """The constraints of the optimal-control problem (SI); ``None``: not imposed.
@@ -180,6 +192,10 @@ class Limits:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "torque_max", positive("limits.torque_max", self.torque_max))
+        for name, least in LIMIT_MINIMA.items():
+            value = getattr(self, name)
+            if value is not None and math.isfinite(value) and 0.0 < value < least:
+                raise InvalidInput(f"limits.{name}", f"must be at least {least:g}")
         if self.torque_min is not None:
             tmin = finite("limits.torque_min", self.torque_min)
             if tmin >= self.torque_max:

@@ -242,7 +242,10 @@ union_tags("", tuple(_TAGS.values()))
 
 
 def _model_tag(value: Any) -> str | None:
-    model = value.get("model", "analytical") if isinstance(value, dict) else value.model
+    if isinstance(value, dict):
+        model = value.get("model", "analytical")
+    else:
+        model = getattr(value, "model", None)  # a model instance; anything else: no tag
     return _TAGS.get(model) if isinstance(model, str) else None
 
 

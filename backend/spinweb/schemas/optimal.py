@@ -17,7 +17,7 @@ from pydantic import ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from spinweb.core.analytical import MAX_RATE
-from spinweb.core.optimal import MAX_KNOTS
+from spinweb.core.optimal import LIMIT_MINIMA, MAX_KNOTS
 
 from .common import MAX_SAMPLES, MAX_T_END, PI_10, Integer, Number, RequestModel, ResultModel
 from .control import LAWS, ControlSpec, DroopControl
@@ -46,7 +46,7 @@ class OptimizeLimits(RequestModel):
 
     torque_max: Number | None = Field(
         None,
-        gt=0,
+        ge=LIMIT_MINIMA["torque_max"],
         description="Largest hub torque M_max [N m], > 0; absent (and no limits_from): the "
         "limits are the least droop law's (limits_from 'least_droop').",
         examples=[390.0],
@@ -57,7 +57,10 @@ class OptimizeLimits(RequestModel):
         "energy or power objective, -torque_max for 'time' and the droop law.",
     )
     power_max: Number | None = Field(
-        None, gt=0, description="Largest hub power |M omega_h| [W], > 0; null: none."
+        None,
+        ge=LIMIT_MINIMA["power_max"],
+        description=f"Largest hub power |M omega_h| [W], >= {LIMIT_MINIMA['power_max']:g}; "
+        "null: none.",
     )
     omega_margin: Number | None = Field(
         None,
@@ -66,7 +69,7 @@ class OptimizeLimits(RequestModel):
     )
     t_deployed_max: Number | None = Field(
         None,
-        gt=0,
+        ge=LIMIT_MINIMA["t_deployed_max"],
         description="L >= 0.95 H by this time [s], > 0; required with torque_max unless the "
         "objective is 'time' (there it bounds T) or limits_from is set.",
         examples=[30.0],
@@ -82,12 +85,15 @@ class OptimizeLimits(RequestModel):
     )
     settling_time: Number | None = Field(
         None,
-        gt=0,
+        ge=LIMIT_MINIMA["settling_time"],
         description="The settling window, the last settling_time of the horizon [s], > 0; "
         "required with alpha_max or omega_deviation_max.",
     )
     alpha_max: Number | None = Field(
-        None, gt=0, description="|alpha| <= alpha_max over the settling window [rad], > 0."
+        None,
+        ge=LIMIT_MINIMA["alpha_max"],
+        description="|alpha| <= alpha_max over the settling window [rad], >= "
+        f"{LIMIT_MINIMA['alpha_max']:g}.",
     )
     omega_deviation_max: Number | None = Field(
         None,
