@@ -28,5 +28,5 @@ def test_the_core_refuses_the_same_limit_for_direct_callers():
     from spinweb.core.errors import InvalidInput
     from spinweb.core.optimal import Limits
 
-    with pytest.raises(InvalidInput, match="limits.settling_time"):
+    with pytest.raises(InvalidInput, match=r"limits\.settling_time"):
         Limits(torque_max=100.0, settling_time=1e-300, alpha_max=0.1)
