@@ -69,7 +69,7 @@ class Budget(Result):
     energy_to_remove: float  # K_s0 - K_s1 [J]
 
     status = Status.SUCCEEDED
-    message = "The budgets of a free deployment is computed in closed form."
+    message = "The budgets of a free deployment are computed in closed form."
     failure = None
 
     def payload(self) -> dict[str, Any]:
