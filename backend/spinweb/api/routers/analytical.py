@@ -13,6 +13,7 @@ from spinweb.schemas import FIG7_FREE, FIG9_SPIN_UP, FIG10_DROOP, SimulateReques
 from spinweb.settings import Settings
 
 from ..deps import SettingsDep
+from ..responses import result_response
 
 router = APIRouter(prefix="/analytical", tags=["analytical"])
 
@@ -39,13 +40,7 @@ def _run(req: SimulateRequest, settings: Settings, fmt: str) -> Response:
         max_t_end=settings.max_t_end,
         max_steps=settings.max_steps,
     )
-    if fmt == "csv":
-        return Response(
-            result.to_csv(),
-            media_type="text/csv",
-            headers={"Content-Disposition": 'attachment; filename="simulation.csv"'},
-        )
-    return Response(service.dumps(result.to_data()), media_type="application/json")
+    return result_response(result, fmt, "simulation.csv")
 
 
 @router.post(

@@ -18,6 +18,7 @@ from spinweb.schemas.optimal import (
 from spinweb.settings import Settings
 
 from ..deps import SettingsDep
+from ..responses import result_response
 
 router = APIRouter(prefix="/control", tags=["control"])
 
@@ -39,13 +40,7 @@ def _run(req: OptimizeRequest, settings: Settings, fmt: str) -> Response:
         max_variables=settings.max_optimize_variables,
         time_limit=settings.optimize_time_limit,
     )
-    if fmt == "csv":
-        return Response(
-            result.to_csv(),
-            media_type="text/csv",
-            headers={"Content-Disposition": 'attachment; filename="optimal-table.csv"'},
-        )
-    return Response(service.dumps(result.to_data()), media_type="application/json")
+    return result_response(result, fmt, "optimal-table.csv")
 
 
 @router.post(
