@@ -175,7 +175,7 @@ ROWS: list[Row] = [
         json_body=changed(FE_JOB_EXAMPLE, params__contact_friction=-0.1)),
     Row("jobs", "sizing params missing `system`", JOBS, 422, "Field required", ["body", "params", "system"],
         json_body={"kind": "sizing", "params": changed(SIZING_EXAMPLE, system=DELETE)}),
-    Row("jobs", "queue full (`SPINWEB_MAX_QUEUED_JOBS = 1`, one waiting; `Retry-After: 30`)", JOBS, 429, "the queue is full: 1 jobs are waiting, the limit SPINWEB_MAX_QUEUED_JOBS = 1; try again when some have started",
+    Row("jobs", "queue full (`SPINWEB_MAX_QUEUED_JOBS = 1`, one waiting; `Retry-After: 30`)", JOBS, 429, "the queue is full: 1 job is waiting, the limit SPINWEB_MAX_QUEUED_JOBS = 1; try again when some have started",
         None, json_body=FE_JOB_EXAMPLE, settings={"max_queued_jobs": 1, "_submit": True}),
     Row("jobs", "unknown job id", "/api/v1/jobs/no-such-job", 404, "no job with id 'no-such-job'", method="GET"),
     Row("jobs", "result of a job still queued", f"/api/v1/jobs/{JOB}/result", 409, "job {job} is queued; its result is there once it has finished",

@@ -150,7 +150,8 @@ def create_job(
         limit = settings.max_queued_jobs
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS,
-            detail=f"the queue is full: {limit} jobs are waiting, the limit "
+            detail=f"the queue is full: {limit} job{'s are' if limit != 1 else ' is'} waiting, "
+            "the limit "
             f"SPINWEB_MAX_QUEUED_JOBS = {limit}; try again when some have started",
             headers={"Retry-After": str(QUEUE_FULL_RETRY_AFTER)},
         )
