@@ -49,6 +49,12 @@ import numpy as np
 
 from .._numba import njit
 from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
+from .element_kernels import (
+    FAST,
+    damped_force_jit,
+    elastic_force_jit,
+    slack_dissipation_jit,
+)
 
 # hub state array
 H_THETA = 0  # hub angle at x^n [rad]
@@ -92,10 +98,6 @@ D_OMEGA = 6  # hub rate at x^n (extrapolated from the half steps)
 D_SIZE = 7
 
 
-# fast-math without 'nnan'/'ninf': non-finite values must survive to the instability check
-FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
-
-
 @njit(nogil=True, cache=True, fastmath=FAST)
 def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
     """Add the truss forces (Eq. 30, with stiffness-proportional damping ``beta``) to ``force``;
@@ -126,17 +128,14 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
         l2 = dx * dx + dy * dy + dz * dz
         L0 = l0[e]
         if l2 > L0 * L0:
-            il = 1.0 / math.sqrt(l2)
-            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            f, il = elastic_force_jit(l2, L0, kel[e])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                fe = f
-                f = max(f + beta * kel[e] * du * il * il, 0.0)
-                fd = f - fe
-                diss += fd * du + fdprev[e] * (du - dt * (ux * ux + uy * uy + uz * uz))
+                f, fd, diss = damped_force_jit(
+                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], fdprev[e], dt, diss
+                )
                 fdprev[e] = fd
             fx = f * dx
             fy = f * dy
@@ -153,8 +152,7 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                diss += p * (du - dt * (ux * ux + uy * uy + uz * uz))
+                diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
                 fdprev[e] = 0.0
     return 0.5 * dt * diss
 
@@ -221,8 +219,7 @@ def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
                 was = 1.0 if code == 1.0 or code == 3.0 else 0.0
                 cross[0, e] = bit + (2.0 if pending else 0.0) + (4.0 if was != bit else 0.0)
         if taut:
-            il = 1.0 / math.sqrt(l2)
-            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            f, _il = elastic_force_jit(l2, L0, kel[e])
             fx = f * dx
             fy = f * dy
             fz = f * dz

@@ -25,8 +25,13 @@ import math
 from .._numba import njit
 from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
 from .atomics import barrier_jit
-from .kernels import (
+from .element_kernels import (
     FAST,
+    damped_force_jit,
+    elastic_force_jit,
+    slack_dissipation_jit,
+)
+from .kernels import (
     H_ARM_LENGTH,
     H_CAPTURES,
     H_DISS_CAPTURE,
@@ -99,17 +104,14 @@ def part_forces_jit(
         l2 = dx * dx + dy * dy + dz * dz
         L0 = l0[e]
         if l2 > L0 * L0:
-            il = 1.0 / math.sqrt(l2)
-            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            f, il = elastic_force_jit(l2, L0, kel[e])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                fe = f
-                f = max(f + beta * kel[e] * du * il * il, 0.0)
-                fd = f - fe
-                diss += fd * du + fdprev[e] * (du - dt * (ux * ux + uy * uy + uz * uz))
+                f, fd, diss = damped_force_jit(
+                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], fdprev[e], dt, diss
+                )
                 fdprev[e] = fd
             fx = f * dx
             fy = f * dy
@@ -126,8 +128,7 @@ def part_forces_jit(
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                diss += p * (du - dt * (ux * ux + uy * uy + uz * uz))
+                diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
                 fdprev[e] = 0.0
     for k in range(n_inner, n):
         e = elist[k]
@@ -143,18 +144,17 @@ def part_forces_jit(
         L0 = l0[e]
         own_a = (sd & SIDE_A) != 0
         if l2 > L0 * L0:
-            il = 1.0 / math.sqrt(l2)
-            f = max(kel[e] * (1.0 - L0 * il), 0.0)
+            f, il = elastic_force_jit(l2, L0, kel[e])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                fe = f
-                f = max(f + beta * kel[e] * du * il * il, 0.0)
-                if own_a:
-                    fd = f - fe
-                    diss += fd * du + fdprev[e] * (du - dt * (ux * ux + uy * uy + uz * uz))
+                p = fdprev[e] if own_a else 0.0
+                f, fd, d_own = damped_force_jit(
+                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], p, dt, diss
+                )
+                if own_a:  # the damping's state and energy belong to node a's owner
+                    diss = d_own
                     fdprev[e] = fd
             fx = f * dx
             fy = f * dy
@@ -173,8 +173,7 @@ def part_forces_jit(
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                du = dx * ux + dy * uy + dz * uz
-                diss += p * (du - dt * (ux * ux + uy * uy + uz * uz))
+                diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
                 fdprev[e] = 0.0
     return 0.5 * dt * diss
 
