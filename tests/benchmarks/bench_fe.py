@@ -12,10 +12,12 @@ the least time of each; the ratios, with the machine's load average before and a
 the shortest request of the case (the defaults) as a whole run.
 
 Threads and stiffness (issue 17), paired in the same run: the step from the same states of the
-default run on 1 and 2 threads (``threads``), interleaved, the least and the median of the
-repeats; then whole runs of the shortest request (300 s; 10 s with ``--quick``) at
-``stiffness_scale`` 1, 0.01 and 0.001, each on 1 and 2 threads, and of the w = 1.25 m mesh at
-0.001, with the load average before and after (``--threads-only``: this part alone).
+default run with the serial kernel, the parallel kernel on 1 and 2 threads (``threads``) and
+two serial runs at once (the machine's own ceiling for two threads at that moment),
+interleaved, the least and the median of the repeats; then whole runs of the shortest request
+(300 s; 10 s with ``--quick``) at ``stiffness_scale`` 1, 0.01 and 0.001, each on 1 and 2
+threads, and of the w = 1.25 m mesh at 0.001, with the load average before and after
+(``--threads-only``: this part alone; ``--threads-only --no-whole-runs``: the paired step alone).
 
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
@@ -140,9 +142,15 @@ def _start_state(pl, x, v, flag, omega):  # type: ignore[no-untyped-def]
 
 
 def threads_paired(times: tuple[float, ...], steps: int, repeats: int, threads: int = 2) -> dict:
-    """The default model's step from the default run's state at each of ``times`` on one
-    thread (the serial kernel) and on ``threads`` (the parallel kernel), interleaved,
-    ``repeats`` times: the least and the median ns per element-step of each."""
+    """The default model's step from the default run's state at each of ``times``, interleaved,
+    ``repeats`` times: the serial kernel, the parallel kernel on one thread and on ``threads``,
+    and two serial runs at once on two threads (how much of a second core the machine gave at
+    that moment: their throughput over one run's). The least and the median ns per
+    element-step of each, the parallel kernel's cost on one thread over the serial kernel's,
+    and the speed-up of ``threads`` (serial time over parallel time), with the load average
+    before and after."""
+    import threading
+
     from spinweb.core.fe.parallel import ParallelStepper
 
     base = default_case(max(times) or 1.0)
@@ -155,35 +163,56 @@ def threads_paired(times: tuple[float, ...], steps: int, repeats: int, threads: 
         else:
             fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
             states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
-    samples: dict[str, dict[str, list[float]]] = {"1": {}, str(threads): {}}
+
+    def kernel_args(T: float, state: tuple) -> tuple:
+        st, hub, beta = _start_state(pl, *state)
+        p = pl.params
+        return st, (*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt, steps,
+                    m.hub_radius, p.hold_factor, p.mass_damping, p.friction_coefficient, T,
+                    st.fdprev, st.fric)  # fmt: skip
+
+    names = ("serial", "parallel_1", f"parallel_{threads}", "two_serial_at_once")
+    samples: dict[str, dict[str, list[float]]] = {k: {} for k in names}
     load0 = os.getloadavg()
     for rep in range(repeats + 1):
         for T, state in states.items():
-            for name in samples:
-                st, hub, beta = _start_state(pl, *state)
-                p = pl.params
-                args = (*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt,
-                        steps, m.hub_radius, p.hold_factor, p.mass_damping,
-                        p.friction_coefficient, T, st.fdprev, st.fric)  # fmt: skip
-                t0 = time.perf_counter()
-                if name == "1":
+            for name in names:
+                st, args = kernel_args(T, state)
+                if name == "serial":
+                    t0 = time.perf_counter()
                     K.advance_jit(*args)
+                elif name == "two_serial_at_once":
+                    other = threading.Thread(target=K.advance_jit, args=kernel_args(T, state)[1])
+                    t0 = time.perf_counter()
+                    other.start()
+                    K.advance_jit(*args)
+                    other.join()
                 else:
-                    ParallelStepper(st.elem, st.x.shape[0], threads).advance(*args)
+                    stepper = ParallelStepper(st.elem, st.x.shape[0], int(name.split("_")[1]))
+                    t0 = time.perf_counter()
+                    stepper.advance(*args)
                 ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
                 if rep > 0:
                     samples[name].setdefault(f"{T:g} s", []).append(ns)
     load1 = os.getloadavg()
     least = {k: {s: min(v) for s, v in d.items()} for k, d in samples.items()}
     median = {k: {s: float(np.median(v)) for s, v in d.items()} for k, d in samples.items()}
-    one, many = "1", str(threads)
+    ser, one, many, two = names
+
+    def ratios(x: dict) -> dict:
+        return {
+            "parallel_1_over_serial": {s: x[one][s] / x[ser][s] for s in x[ser]},
+            f"speedup_{threads}": {s: x[ser][s] / x[many][s] for s in x[ser]},
+            "two_serial_throughput": {s: 2.0 * x[ser][s] / x[two][s] for s in x[ser]},
+        }
+
     return {
         "steps": steps,
         "repeats": repeats,
         "least_ns_per_element_step": least,
         "median_ns_per_element_step": median,
-        "speedup_least": {s: least[one][s] / least[many][s] for s in least[one]},
-        "speedup_median": {s: median[one][s] / median[many][s] for s in median[one]},
+        "least": ratios(least),
+        "median": ratios(median),
         "load_average_before": load0,
         "load_average_after": load1,
     }
@@ -268,6 +297,9 @@ def time_numpy_step(p: dict, steps: int, numpy_steps: int) -> tuple[float, float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument(
+        "--no-whole-runs", action="store_true", help="with --threads-only: the paired step alone"
+    )
     ap.add_argument("--quick", action="store_true", help="10 s simulated instead of 200 s")
     ap.add_argument("--json", type=Path, help="write the figures to this file")
     ap.add_argument("--threads-only", action="store_true", help="only the threads/stiffness part")
@@ -281,7 +313,7 @@ def main() -> None:
                 300 if args.quick else 2000,
                 2 if args.quick else 7,
             ),
-            "whole_runs": whole_runs(10.0 if args.quick else 300.0),
+            "whole_runs": [] if args.no_whole_runs else whole_runs(10.0 if args.quick else 300.0),
         }
         print(json.dumps(res, indent=2))
         if args.json:

@@ -1,8 +1,10 @@
 """The FE step on several threads (docs/fe.md, "Threads") computes what the serial kernel
 computes, to rounding: the same state after a few hundred steps of the paper's web (with
 contact, friction, mass and cable damping, the default model) and of the arms, on 2 and 3
-threads. Over long runs the chaotic web's two runs drift apart from their rounding, as any two
-orders of a sum would; that is not tested. About 5 s (mostly the first compilation)."""
+threads, and the same to the bit on one thread; the energy of nodes joining the rigid body
+(summed over the threads) as the serial kernel books it. Over long runs the chaotic web's two
+runs drift apart from their rounding, as any two orders of a sum would; that is not tested.
+About 15 s (mostly the first compilation)."""
 
 from __future__ import annotations
 
@@ -92,6 +94,75 @@ def test_parallel_step_is_the_serial_step(req, threads):
     for h in (K.H_DISS_DAMPING, K.H_DISS_MASS, K.H_DISS_FRICTION, K.H_DISS_CAPTURE):
         assert abs(phub[h] - hub[h]) <= 1e-9 * scale
     assert hub[K.H_RELEASES] > 0  # the arms lift off within these steps: contact is exercised
+
+
+@pytest.mark.parametrize("req", [WEB, ARMS])
+def test_parallel_kernel_on_one_thread_is_the_serial_kernel_to_the_bit(req):
+    """On one thread the parallel kernel runs the serial kernel's loops in the same order (its
+    elements copied into its own arrays, its nodes a view from 0): after 400 steps in two
+    chunks the state, the damping states and the hub's dynamics are the same to the bit, the
+    energy booked by each mechanism the same to rounding."""
+    serial = _start(req)
+    par = copy.deepcopy(serial)
+    pl, st, hub, _ = serial
+    stepper = ParallelStepper(par[1].elem, par[1].x.shape[0], 1)
+    t0 = 0.0
+    for n in (150, 250):
+        assert K.advance_jit(*_args(*serial, n, t0)) == n
+        assert stepper.advance(*_args(*par, n, t0)) == n
+        t0 += n * pl.dt
+    pst, phub = par[1], par[2]
+    for name in ("x", "v", "vprev", "flag", "fdprev", "fric", "force"):
+        np.testing.assert_array_equal(getattr(pst, name), getattr(st, name), err_msg=name)
+    energies = (K.H_DISS_DAMPING, K.H_DISS_MASS, K.H_DISS_FRICTION, K.H_DISS_CAPTURE)
+    energies += (K.H_MASS_PENDING, K.H_FRICTION_PENDING)
+    for h in range(K.H_SIZE):
+        if h not in energies:
+            assert phub[h] == hub[h], h
+    d = st.diagnostics(hub, pl.dt)
+    scale = float(d[K.D_KINETIC] + d[K.D_STRAIN])
+    for h in energies:
+        assert abs(phub[h] - hub[h]) <= 1e-13 * scale, h
+    assert hub[K.H_DISS_DAMPING] > 0.0 and hub[K.H_RELEASES] > 0
+
+
+def _joining_start(joining: bool) -> tuple:
+    """The web's start (sticking contact) with nodes joining the rigid body in both threads'
+    halves: five nodes on the hub turning 1 % faster than it in each (they merge at the first
+    step when ``joining``) and two nodes of the second half lifted off just inside the hub
+    (captured in the first update, merged with the nodes of both halves at the next step)."""
+    serial = _start({**WEB, "contact_friction": None})
+    pl, st, hub, _ = serial
+    part = Partition(st.elem, st.x.shape[0], 2)
+    for lo, hi in part.node_range:
+        on_hub = lo + np.flatnonzero(st.flag[lo:hi] == 1)
+        st.v[on_hub[:5], :2] *= 1.01
+    for i in on_hub[-2:]:
+        st.flag[i] = 0
+        st.x[i, :2] *= 0.999 * pl.model.hub_radius / np.hypot(*st.x[i, :2])
+    hub[K.H_JOINING] = 1.0 if joining else 0.0
+    return serial
+
+
+def test_merge_with_the_rigid_body_is_booked_across_threads():
+    """The energy of the captures and merges in steps where nodes of both threads join the
+    rigid body (:func:`_joining_start`), summed over the 2 threads at those steps' extra
+    barrier, is the serial kernel's to rounding, and the state agrees as in the other tests;
+    the merges count (without the first step's, the serial kernel books less)."""
+    serial = _joining_start(True)
+    par = copy.deepcopy(serial)
+    _, st, hub, _ = serial
+    stepper = ParallelStepper(par[1].elem, par[1].x.shape[0], 2)
+    assert K.advance_jit(*_args(*serial, 20, 0.0)) == 20
+    assert stepper.advance(*_args(*par, 20, 0.0)) == 20
+    pst, phub = par[1], par[2]
+    assert hub[K.H_CAPTURES] == phub[K.H_CAPTURES] == 2
+    assert phub[K.H_DISS_CAPTURE] == pytest.approx(hub[K.H_DISS_CAPTURE], rel=1e-10)
+    assert _rel(st.x, pst.x) < 1e-12
+    np.testing.assert_array_equal(st.flag, pst.flag)
+    without = _joining_start(False)
+    assert K.advance_jit(*_args(*without, 20, 0.0)) == 20
+    assert without[2][K.H_DISS_CAPTURE] < 0.99 * hub[K.H_DISS_CAPTURE]
 
 
 def test_partition_covers_every_node_and_element_once():

@@ -87,21 +87,38 @@ def sched_yield_jit(typingctx):
 
 
 @njit(nogil=True, cache=True)
+def barrier_arrive_jit(ctl, nthreads):
+    """Arrive at the barrier ``ctl`` (``B_SIZE`` int64 zeros at the start) without waiting:
+    the first half of :func:`barrier_jit`, so a thread can do work of its own before
+    :func:`barrier_wait_jit`. Every write the thread made before arriving is seen by every
+    thread after its wait."""
+    if nthreads > 1:
+        if atomic_add_jit(ctl, B_COUNT, 1) == nthreads - 1:  # the last one in
+            atomic_add_jit(ctl, B_COUNT, -nthreads)
+            atomic_add_jit(ctl, B_ROUND, 1)
+
+
+@njit(nogil=True, cache=True)
+def barrier_wait_jit(ctl, nthreads, round_):
+    """Wait until every one of the ``nthreads`` threads has arrived (:func:`barrier_arrive_jit`)
+    at the barrier after the caller's ``round_`` barriers passed (start 0); returns
+    ``round_ + 1``."""
+    if nthreads > 1:
+        spins = 0
+        while atomic_load_jit(ctl, B_ROUND) == round_:
+            spins += 1
+            if spins < SPINS_BEFORE_YIELD:
+                cpu_pause_jit()
+            else:
+                sched_yield_jit()
+    return round_ + 1
+
+
+@njit(nogil=True, cache=True)
 def barrier_jit(ctl, nthreads, round_):
     """Wait until ``nthreads`` threads have called this with the same ``ctl`` (``B_SIZE``
     zeros at the start); ``round_`` is the caller's count of barriers passed (start 0),
     returned plus one. Every write a thread made before the barrier is seen by every thread
     after it."""
-    if nthreads > 1:
-        if atomic_add_jit(ctl, B_COUNT, 1) == nthreads - 1:  # the last one in
-            atomic_add_jit(ctl, B_COUNT, -nthreads)
-            atomic_add_jit(ctl, B_ROUND, 1)
-        else:
-            spins = 0
-            while atomic_load_jit(ctl, B_ROUND) == round_:
-                spins += 1
-                if spins < SPINS_BEFORE_YIELD:
-                    cpu_pause_jit()
-                else:
-                    sched_yield_jit()
-    return round_ + 1
+    barrier_arrive_jit(ctl, nthreads)
+    return barrier_wait_jit(ctl, nthreads, round_)

@@ -3,8 +3,9 @@ elements between the threads, and the threads that run
 :func:`~spinweb.core.fe.parallel_kernels.advance_part_jit` together.
 
 The threads are Python threads calling the ``nogil`` kernel; they meet at spin barriers inside
-it, two per step, and are started for each compiled chunk (hundreds to thousands of steps, so
-the ~0.1 ms of starting them is out of the step), so nothing outlives a call.
+it, two per step (one of them split), and are started for each compiled chunk (hundreds to
+thousands of steps, so the ~0.1 ms of starting them is out of the step), so nothing outlives a
+call.
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ def split_nodes(elem: np.ndarray, n_nodes: int, threads: int) -> np.ndarray:
 
 
 class Partition:
-    """Each thread's nodes and elements for :func:`advance_part_jit` (padded 2-D arrays)."""
+    """Each thread's nodes and elements for :func:`advance_part_jit` (padded 2-D arrays), and
+    the scratch arrays the kernel copies each thread's elements into (allocated once)."""
 
     def __init__(self, elem: np.ndarray, n_nodes: int, threads: int) -> None:
         owner = split_nodes(elem, n_nodes, threads)
@@ -75,6 +77,12 @@ class Partition:
         for t in range(threads):
             self.elist[t, : len(elists[t])] = elists[t]
             self.side[t, : len(sides[t])] = sides[t]
+        # each thread's own copy of its elements' arrays, in its order (filled by the kernel)
+        self.pe = np.zeros((threads, width, 2), dtype=np.int32)
+        self.pl0 = np.zeros((threads, width))
+        self.pkel = np.zeros((threads, width))
+        self.pez = np.zeros((threads, width))
+        self.pfd = np.zeros((threads, width))
         #: elements computed by two threads (each adding to its own node)
         self.shared_elements = int(np.count_nonzero(oa != ob))
 
@@ -112,6 +120,11 @@ class ParallelStepper:
                     pt.elist,
                     pt.side,
                     pt.n_elem,
+                    pt.pe,
+                    pt.pl0,
+                    pt.pkel,
+                    pt.pez,
+                    pt.pfd,
                     *args,
                 )
             )

@@ -1,18 +1,28 @@
 """The FE step on several threads: :func:`advance_part_jit`, one thread's share of
 :func:`spinweb.core.fe.kernels.advance_jit` (docs/fe.md, "Threads").
 
-The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes:
-it computes the forces of every element with a node in its part (an element across two parts
-is computed by both threads, each adding the force to its own node only; the damping's
-bookkeeping and state ``fdprev`` belong to the owner of the element's first node), then the
-lift-off and contact of its nodes and their share of the rigid body's sums, and, after the hub
-rate is known, the update of its nodes. Two spin barriers per step
-(:func:`spinweb.core.fe.atomics.barrier_jit`) separate the phases: after the sums (every
-thread then adds the parts in the same order and solves the hub's rate itself, so every thread
-has the same rate to the bit), and after the update (the next step's forces read the
-neighbours' positions). Each thread books the energy of its nodes and elements; the driver
-adds the threads' parts. So the arithmetic of a step is the serial kernel's but for the order
-of the sums over nodes and elements: the two agree to rounding, step by step.
+The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes
+and copies its elements into arrays of its own at the start of a call
+(:func:`gather_elements_jit`): first those with both nodes its own, in their order, then the
+few it shares with another thread. So its hot loop (:func:`own_forces_jit`) is the serial
+kernel's cable loop over a contiguous range, with no index list and no ownership test; the
+shared elements follow in a short loop (:func:`shared_forces_jit`: each of the two threads
+adds the force to its own node only; the damping's bookkeeping and state belong to the owner
+of the element's first node). Then come the lift-off and contact of its nodes and their share
+of the rigid body's sums, and, after the hub rate is known, the update of its nodes. The node
+loops run over views of the thread's nodes numbered from 0 (numba compiles a loop from 0
+without its negative-index check; over a range ``n_lo..n_hi`` they cost 1.4x).
+
+Two barriers per step (:mod:`spinweb.core.fe.atomics`): after the sums (every thread then adds
+the parts in the same order and solves the hub's rate itself, so every thread has the same
+rate to the bit), and after the update, split: a thread arrives when its nodes are updated,
+computes its own elements of the next step (they read its own nodes only) and waits only
+before the shared ones, which read the neighbours' nodes. A step where nodes join the rigid
+body adds a third for the merge's sum (:func:`merge_sum_jit`, as the serial kernel computes
+it only then). Each thread books the energy of its nodes and elements; the driver adds the
+threads' parts. So the arithmetic of a step is the serial kernel's but for the order of the
+sums over nodes and elements: the two agree to rounding, step by step, and on one thread they
+are the same to the bit.
 
 Undamped runs (``beta = 0``) keep the serial kernel (the slack/taut switch correction of the
 undamped path couples the two nodes of a switching element within a step).
@@ -24,7 +34,7 @@ import math
 
 from .._numba import njit
 from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
-from .atomics import barrier_jit
+from .atomics import barrier_arrive_jit, barrier_jit, barrier_wait_jit
 from .element_kernels import (
     FAST,
     damped_force_jit,
@@ -82,37 +92,47 @@ SIDE_A = 1
 SIDE_B = 2
 
 
-@njit(nogil=True, cache=True, fastmath=FAST)
-def part_forces_jit(
-    x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt, elist, side, n_inner, n
-):
-    """:func:`~spinweb.core.fe.kernels.cable_forces_jit` over the ``n`` elements ``elist``:
-    the first ``n_inner`` with both nodes the thread's (the serial loop), the others adding
-    the force only to the node ``side`` marks as the thread's, the damping's energy and
-    ``fdprev`` only where the thread owns the first node. Returns that energy [J]."""
-    damped = beta > 0.0
-    diss = 0.0
-    for k in range(n_inner):
+@njit(nogil=True, cache=True)
+def gather_elements_jit(elem, l0, kel, ez, use_ez, fdprev, elist, n, pe, pl0, pkel, pez, pfd):
+    """Copy the ``n`` elements ``elist`` (their nodes, rest lengths, stiffnesses, offsets and
+    damping states) into a thread's own contiguous arrays, in that order."""
+    for k in range(n):
         e = elist[k]
-        a = elem[e, 0]
-        b = elem[e, 1]
+        pe[k, 0] = elem[e, 0]
+        pe[k, 1] = elem[e, 1]
+        pl0[k] = l0[e]
+        pkel[k] = kel[e]
+        if use_ez:
+            pez[k] = ez[e]
+        pfd[k] = fdprev[e]
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def own_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, n, diss):
+    """:func:`~spinweb.core.fe.kernels.cable_forces_jit`'s loop over a thread's first ``n``
+    elements (both nodes its own), in its own arrays (:func:`gather_elements_jit`): ``diss``
+    plus their damping's dissipation sum (the caller books ``dt / 2`` of it)."""
+    damped = beta > 0.0
+    for k in range(n):
+        a = pe[k, 0]
+        b = pe[k, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
         if use_ez:
-            dz += ez[e]
+            dz += pez[k]
         l2 = dx * dx + dy * dy + dz * dz
-        L0 = l0[e]
+        L0 = pl0[k]
         if l2 > L0 * L0:
-            f, il = elastic_force_jit(l2, L0, kel[e])
+            f, il = elastic_force_jit(l2, L0, pkel[k])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
                 f, fd, diss = damped_force_jit(
-                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], fdprev[e], dt, diss
+                    f, il, dx, dy, dz, ux, uy, uz, beta * pkel[k], pfd[k], dt, diss
                 )
-                fdprev[e] = fd
+                pfd[k] = fd
             fx = f * dx
             fy = f * dy
             fz = f * dz
@@ -123,39 +143,47 @@ def part_forces_jit(
             force[b, 1] -= fy
             force[b, 2] -= fz
         elif damped:
-            p = fdprev[e]
-            if p != 0.0:
+            p = pfd[k]
+            if p != 0.0:  # went slack: last step's damping force still pairs with v^{n-1/2}
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
                 diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
-                fdprev[e] = 0.0
-    for k in range(n_inner, n):
-        e = elist[k]
+                pfd[k] = 0.0
+    return diss
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def shared_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, side, k0, k1, diss):
+    """:func:`own_forces_jit` over the elements ``k0`` to ``k1`` that the thread shares with
+    another: each adds the force only to the node ``side`` marks as the thread's; the
+    damping's state and dissipation belong to the owner of node ``a``."""
+    damped = beta > 0.0
+    for k in range(k0, k1):
         sd = side[k]
-        a = elem[e, 0]
-        b = elem[e, 1]
+        a = pe[k, 0]
+        b = pe[k, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
         if use_ez:
-            dz += ez[e]
+            dz += pez[k]
         l2 = dx * dx + dy * dy + dz * dz
-        L0 = l0[e]
+        L0 = pl0[k]
         own_a = (sd & SIDE_A) != 0
         if l2 > L0 * L0:
-            f, il = elastic_force_jit(l2, L0, kel[e])
+            f, il = elastic_force_jit(l2, L0, pkel[k])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                p = fdprev[e] if own_a else 0.0
+                p = pfd[k] if own_a else 0.0
                 f, fd, d_own = damped_force_jit(
-                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], p, dt, diss
+                    f, il, dx, dy, dz, ux, uy, uz, beta * pkel[k], p, dt, diss
                 )
-                if own_a:  # the damping's state and energy belong to node a's owner
+                if own_a:
                     diss = d_own
-                    fdprev[e] = fd
+                    pfd[k] = fd
             fx = f * dx
             fy = f * dy
             fz = f * dz
@@ -168,14 +196,32 @@ def part_forces_jit(
                 force[b, 1] -= fy
                 force[b, 2] -= fz
         elif damped and own_a:
-            p = fdprev[e]
-            if p != 0.0:  # went slack: last step's damping force still pairs with v^{n-1/2}
+            p = pfd[k]
+            if p != 0.0:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
                 diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
-                fdprev[e] = 0.0
-    return 0.5 * dt * diss
+                pfd[k] = 0.0
+    return diss
+
+
+@njit(nogil=True, cache=True)
+def merge_sum_jit(x, v, mass, flag, n, om, dt):
+    """:func:`~spinweb.core.fe.kernels.merge_loss_jit`'s sum ``B = sum m d^2 / r^2`` [kg m^2/s^2]
+    over the first ``n`` nodes (the same arithmetic)."""
+    om_chord = math.sin(om * dt) / dt
+    tol = MERGE_TOL * abs(om_chord)
+    B = 0.0
+    for i in range(n):
+        fl = flag[i]
+        if fl == 0 or fl == 2 or fl == 3:
+            continue
+        r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+        d = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0] - r2 * om_chord
+        if abs(d) > tol * r2:
+            B += mass[i] * d * d / r2
+    return B
 
 
 @njit(nogil=True, cache=True)
@@ -190,6 +236,11 @@ def advance_part_jit(
     elist,
     side,
     n_elem,
+    pe,
+    pl0,
+    pkel,
+    pez,
+    pfd,
     x,
     v,
     vprev,
@@ -216,22 +267,43 @@ def advance_part_jit(
     fric,
 ):
     """Thread ``tid`` of ``nthreads``'s share of ``nsteps`` steps of
-    :func:`~spinweb.core.fe.kernels.advance_jit` (same arguments after ``n_elem``).
+    :func:`~spinweb.core.fe.kernels.advance_jit` (same arguments after ``pfd``).
 
     ``ctl`` (``atomics.B_SIZE``, int64 zeros) is the threads' barrier, ``red`` (T, R_SIZE)
     their exchange rows; ``node_range[tid]`` is the range of the thread's nodes,
     ``elist[tid, :n_elem[tid]]`` its elements, the first ``n_inner[tid]`` with both nodes its
-    own, with ``side[tid, k]`` the ``SIDE_*`` bits of the nodes it owns. Thread 0 writes the
-    hub's state at the end; each thread writes its energy terms and counts to ``acc[tid]``
-    (the ``A_*`` entries), which the caller adds to ``hub`` (thread 0 starts from the hub's
-    own sums). Returns the number of steps done.
+    own, with ``side[tid, k]`` the ``SIDE_*`` bits of the nodes it owns. ``pe`` (T, W, 2),
+    ``pl0``, ``pkel``, ``pez``, ``pfd`` (T, W) are the threads' own copies of their elements'
+    arrays (scratch: filled here, the damping states written back to ``fdprev`` at the end).
+    Thread 0 writes the hub's state at the end; each thread writes its energy terms and counts
+    to ``acc[tid]`` (the ``A_*`` entries), which the caller adds to ``hub`` (thread 0 starts
+    from the hub's own sums). Returns the number of steps done.
     """
     n_lo = node_range[tid, 0]
     n_hi = node_range[tid, 1]
     my_inner = n_inner[tid]
+    my_ne = n_elem[tid]
     my_elem = elist[tid]
     my_side = side[tid]
-    my_ne = n_elem[tid]
+    my_pe = pe[tid]
+    my_l0 = pl0[tid]
+    my_kel = pkel[tid]
+    my_ez = pez[tid]
+    my_fd = pfd[tid]
+    gather_elements_jit(
+        elem, l0, kel, ez, use_ez, fdprev, my_elem, my_ne, my_pe, my_l0, my_kel, my_ez, my_fd
+    )
+    # the thread's nodes as views numbered from 0: the loops over them index from 0, which
+    # numba compiles without its negative-index check (1.4x faster than a range n_lo..n_hi)
+    nn = n_hi - n_lo
+    nx = x[n_lo:n_hi]
+    nv = v[n_lo:n_hi]
+    nvp = vprev[n_lo:n_hi]
+    nm = mass[n_lo:n_hi]
+    nim = inv_mass[n_lo:n_hi]
+    nfl = flag[n_lo:n_hi]
+    nf = force[n_lo:n_hi]
+    nfr = fric[n_lo:n_hi]
     theta = hub[H_THETA]
     om = hub[H_OMEGA]
     J = hub[H_J]
@@ -261,106 +333,109 @@ def advance_part_jit(
     omp = hub[H_OMEGA_PREV]
     I_prev = 0.0
     rnd = 0
+    arrived = False  # at the barrier after the last update, not yet waited there
+    row = red[tid]
     done = 0
     for step in range(nsteps):
         t = t0 + step * dt
-        # 1. cable forces on the thread's nodes
-        d_damp += part_forces_jit(
-            x,
-            v,
-            elem,
-            l0,
-            kel,
-            ez,
-            use_ez,
-            beta,
-            force,
-            fdprev,
-            dt,
-            my_elem,
-            my_side,
-            my_inner,
-            my_ne,
+        # 1. cable forces on the thread's nodes: first its own elements (its own nodes only,
+        # so they need not wait for the others' update), then those it shares
+        diss = own_forces_jit(
+            x, v, my_pe, my_l0, my_kel, my_ez, use_ez, beta, force, my_fd, dt, my_inner, 0.0
         )
+        if arrived:  # the others' nodes are updated
+            rnd = barrier_wait_jit(ctl, nthreads, rnd)
+            arrived = False
+            for u in range(nthreads):
+                if red[u, R_JOIN_NEXT] != 0.0:
+                    joining = True
+        if my_ne > my_inner:
+            diss = shared_forces_jit(
+                x,
+                v,
+                my_pe,
+                my_l0,
+                my_kel,
+                my_ez,
+                use_ez,
+                beta,
+                force,
+                my_fd,
+                dt,
+                my_side,
+                my_inner,
+                my_ne,
+                diss,
+            )
+        d_damp += 0.5 * dt * diss
         # 2. lift-off and the thread's share of the rigid body's sums
         I_att = 0.0
         L_att = 0.0
         tau = 0.0
         I_free = 0.0
         L_free = 0.0
-        B = 0.0
         join_now = False
         om2 = om * om
-        om_chord = math.sin(om * dt) / dt
-        tol = MERGE_TOL * abs(om_chord)
-        for i in range(n_lo, n_hi):
-            fl = flag[i]
-            xi = x[i, 0]
-            yi = x[i, 1]
+        for i in range(nn):
+            fl = nfl[i]
+            xi = nx[i, 0]
+            yi = nx[i, 1]
             if fl == 1:
                 r = math.sqrt(xi * xi + yi * yi)
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
-                if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
-                    flag[i] = 0
+                fr = (nf[i, 0] * xi + nf[i, 1] * yi) / r
+                if fr > (hold - 1.0) * nm[i] * om2 * r + LIFT_OFF_NOISE:
+                    nfl[i] = 0
                     releases += 1.0
                     fl = 0
             elif fl >= 3:
                 r = math.sqrt(xi * xi + yi * yi)
-                mi = mass[i]
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
+                mi = nm[i]
+                fr = (nf[i, 0] * xi + nf[i, 1] * yi) / r
                 if fl == 3:
-                    wn = (xi * v[i, 1] - yi * v[i, 0]) / (r * r)
+                    wn = (xi * nv[i, 1] - yi * nv[i, 0]) / (r * r)
                 else:
                     wn = om
                 normal = -fr - mi * wn * wn * r
                 if normal < -LIFT_OFF_NOISE:
-                    flag[i] = 0
+                    nfl[i] = 0
                     releases += 1.0
                     fl = 0
                 elif fl == 3:
                     normal = max(normal, 0.0)
-                    ft = (xi * force[i, 1] - yi * force[i, 0]) / r
+                    ft = (xi * nf[i, 1] - yi * nf[i, 0]) / r
                     st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
-                    sz = v[i, 2] + dt * force[i, 2] / mi
+                    sz = nv[i, 2] + dt * nf[i, 2] / mi
                     sn = math.sqrt(st * st + sz * sz)
                     if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
-                        flag[i] = 4
+                        nfl[i] = 4
                         fl = 4
-                        d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
+                        d_cap += 0.5 * mi * nv[i, 2] * nv[i, 2]
                         join_now = True
                     else:
                         gn = mu * normal
                         gt = -gn * st / sn
-                        force[i, 0] -= gt * yi / r
-                        force[i, 1] += gt * xi / r
-                        force[i, 2] -= gn * sz / sn
+                        nf[i, 0] -= gt * yi / r
+                        nf[i, 1] += gt * xi / r
+                        nf[i, 2] -= gn * sz / sn
                         tau -= r * gt
                         gz = -gn * sz / sn
-                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * v[i, 2])
-                        fric[i, 0] = gt
-                        fric[i, 1] = gz
+                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * nv[i, 2])
+                        nfr[i, 0] = gt
+                        nfr[i, 1] = gz
                         continue
             if fl == 0:
                 if damp_free:
-                    I_free += mass[i] * (xi * xi + yi * yi)
-                    L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+                    I_free += nm[i] * (xi * xi + yi * yi)
+                    L_free += nm[i] * (xi * nv[i, 1] - yi * nv[i, 0])
                 continue
-            r2i = xi * xi + yi * yi
-            lzi = xi * v[i, 1] - yi * v[i, 0]
-            I_att += mass[i] * r2i
-            L_att += mass[i] * lzi
-            tau += xi * force[i, 1] - yi * force[i, 0]
-            if fl != 2:  # merge_loss_jit's sum over the members (tied nodes left out)
-                d = lzi - r2i * om_chord
-                if abs(d) > tol * r2i:
-                    B += mass[i] * d * d / r2i
-        row = red[tid]
+            I_att += nm[i] * (xi * xi + yi * yi)
+            L_att += nm[i] * (xi * nv[i, 1] - yi * nv[i, 0])
+            tau += xi * nf[i, 1] - yi * nf[i, 0]
         row[R_I_ATT] = I_att
         row[R_L_ATT] = L_att
         row[R_TAU] = tau
         row[R_I_FREE] = I_free
         row[R_L_FREE] = L_free
-        row[R_MERGE] = B
         row[R_JOIN_NOW] = 1.0 if join_now else 0.0
         rnd = barrier_jit(ctl, nthreads, rnd)
         I_att = 0.0
@@ -368,20 +443,25 @@ def advance_part_jit(
         tau = 0.0
         I_free = 0.0
         L_free = 0.0
-        B = 0.0
         for u in range(nthreads):
             I_att += red[u, R_I_ATT]
             L_att += red[u, R_L_ATT]
             tau += red[u, R_TAU]
             I_free += red[u, R_I_FREE]
             L_free += red[u, R_L_FREE]
-            B += red[u, R_MERGE]
             if red[u, R_JOIN_NOW] != 0.0:
                 joining = True
-        if joining:
-            if lead and B > 0.0:  # merge_loss_jit
-                dL = L_att - I_att * om_chord
-                d_cap += 0.5 * (B - dL * dL / (J + I_att))
+        if joining:  # (every thread alike) merge_loss_jit, its sum over the members' threads
+            row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt)
+            rnd = barrier_jit(ctl, nthreads, rnd)
+            if lead:
+                B = 0.0
+                for u in range(nthreads):
+                    B += red[u, R_MERGE]
+                if B > 0.0:
+                    om_chord = math.sin(om * dt) / dt
+                    dL = L_att - I_att * om_chord
+                    d_cap += 0.5 * (B - dL * dL / (J + I_att))
             joining = False
         # 3. hub rate at the next half step (every thread alike: the same rate to the bit)
         rhs = J * om + L_att + dt * tau
@@ -418,123 +498,131 @@ def advance_part_jit(
         s = math.sin(dth)
         cd = cmass * dt
         om_free = L_free / I_free if I_free > 0.0 else 0.0
-        last = step == nsteps - 1
+        if step == nsteps - 1:
+            for i in range(nn):
+                nvp[i, 0] = nv[i, 0]
+                nvp[i, 1] = nv[i, 1]
+                nvp[i, 2] = nv[i, 2]
         d_fric += pending_f
         pending_f = 0.0
         s_old = 0.0
         s_new = 0.0
         join_next = False
-        for i in range(n_lo, n_hi):
-            if last:
-                vprev[i, 0] = v[i, 0]
-                vprev[i, 1] = v[i, 1]
-                vprev[i, 2] = v[i, 2]
-            if flag[i] == 0:
-                im = dt * inv_mass[i]
+        for i in range(nn):
+            if nfl[i] == 0:
+                im = dt * nim[i]
                 if damp_free:
-                    rx = v[i, 0] + om_free * x[i, 1]
-                    ry = v[i, 1] - om_free * x[i, 0]
-                    rz = v[i, 2]
-                    mi = mass[i]
-                    s_old += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
-                    v[i, 0] += force[i, 0] * im - cd * rx
-                    v[i, 1] += force[i, 1] * im - cd * ry
-                    v[i, 2] += force[i, 2] * im - cd * rz
-                    s_new += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
+                    rx = nv[i, 0] + om_free * nx[i, 1]
+                    ry = nv[i, 1] - om_free * nx[i, 0]
+                    rz = nv[i, 2]
+                    mi = nm[i]
+                    s_old += mi * (rx * nv[i, 0] + ry * nv[i, 1] + rz * nv[i, 2])
+                    nv[i, 0] += nf[i, 0] * im - cd * rx
+                    nv[i, 1] += nf[i, 1] * im - cd * ry
+                    nv[i, 2] += nf[i, 2] * im - cd * rz
+                    s_new += mi * (rx * nv[i, 0] + ry * nv[i, 1] + rz * nv[i, 2])
                 else:
-                    v[i, 0] += force[i, 0] * im
-                    v[i, 1] += force[i, 1] * im
-                    v[i, 2] += force[i, 2] * im
-                x[i, 0] += dt * v[i, 0]
-                x[i, 1] += dt * v[i, 1]
-                x[i, 2] += dt * v[i, 2]
-                r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+                    nv[i, 0] += nf[i, 0] * im
+                    nv[i, 1] += nf[i, 1] * im
+                    nv[i, 2] += nf[i, 2] * im
+                nx[i, 0] += dt * nv[i, 0]
+                nx[i, 1] += dt * nv[i, 1]
+                nx[i, 2] += dt * nv[i, 2]
+                r2 = nx[i, 0] * nx[i, 0] + nx[i, 1] * nx[i, 1]
                 if r2 < rh2:
-                    lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
+                    lz = nx[i, 0] * nv[i, 1] - nx[i, 1] * nv[i, 0]
                     r = math.sqrt(r2)
-                    mi = mass[i]
-                    loss = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] - lz * lz / rh2
+                    mi = nm[i]
+                    loss = nv[i, 0] * nv[i, 0] + nv[i, 1] * nv[i, 1] - lz * lz / rh2
                     if r > 0.0:
                         sc = r_h / r
-                        x[i, 0] *= sc
-                        x[i, 1] *= sc
+                        nx[i, 0] *= sc
+                        nx[i, 1] *= sc
                     else:
-                        x[i, 0] = r_h
+                        nx[i, 0] = r_h
                     wn = lz / rh2
-                    v[i, 0] = -wn * x[i, 1]
-                    v[i, 1] = wn * x[i, 0]
+                    nv[i, 0] = -wn * nx[i, 1]
+                    nv[i, 1] = wn * nx[i, 0]
                     if friction:
-                        flag[i] = 3
+                        nfl[i] = 3
                         d_cap += 0.5 * mi * loss
                     else:
-                        d_cap += 0.5 * mi * (loss + v[i, 2] * v[i, 2])
+                        d_cap += 0.5 * mi * (loss + nv[i, 2] * nv[i, 2])
                         join_next = True
-                        v[i, 2] = 0.0
-                        flag[i] = 1
+                        nv[i, 2] = 0.0
+                        nfl[i] = 1
                     captures += 1.0
-            elif flag[i] == 3:
-                xo = x[i, 0]
-                yo = x[i, 1]
+            elif nfl[i] == 3:
+                xo = nx[i, 0]
+                yo = nx[i, 1]
                 r2 = xo * xo + yo * yo
-                lz0 = xo * v[i, 1] - yo * v[i, 0]
-                vz0 = v[i, 2]
-                lz = lz0 + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
+                lz0 = xo * nv[i, 1] - yo * nv[i, 0]
+                vz0 = nv[i, 2]
+                lz = lz0 + dt * nim[i] * (xo * nf[i, 1] - yo * nf[i, 0])
                 sa = min(max(lz * dt / r2, -1.0), 1.0)
                 ca = math.sqrt(1.0 - sa * sa)
                 xn = ca * xo - sa * yo
                 yn = sa * xo + ca * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] += dt * inv_mass[i] * force[i, 2]
-                x[i, 0] = xn
-                x[i, 1] = yn
-                x[i, 2] += dt * v[i, 2]
-                if fric[i, 0] != 0.0 or fric[i, 1] != 0.0:
+                nv[i, 0] = (xn - xo) / dt
+                nv[i, 1] = (yn - yo) / dt
+                nv[i, 2] += dt * nim[i] * nf[i, 2]
+                nx[i, 0] = xn
+                nx[i, 1] = yn
+                nx[i, 2] += dt * nv[i, 2]
+                if nfr[i, 0] != 0.0 or nfr[i, 1] != 0.0:
                     rs = math.sqrt(r2)
-                    pending_f -= 0.5 * dt * (fric[i, 0] * (lz / rs - rs * w) + fric[i, 1] * v[i, 2])
-                    fric[i, 0] = 0.0
-                    fric[i, 1] = 0.0
-                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
-                    flag[i] = 4
-                    d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]
+                    pending_f -= 0.5 * dt * (nfr[i, 0] * (lz / rs - rs * w) + nfr[i, 1] * nv[i, 2])
+                    nfr[i, 0] = 0.0
+                    nfr[i, 1] = 0.0
+                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * nv[i, 2] < 0.0:
+                    nfl[i] = 4
+                    d_cap += 0.5 * nm[i] * nv[i, 2] * nv[i, 2]
                     join_next = True
             else:
-                if flag[i] == 4:
-                    xo = x[i, 0]
-                    yo = x[i, 1]
+                if nfl[i] == 4:
+                    xo = nx[i, 0]
+                    yo = nx[i, 1]
                     r = math.sqrt(xo * xo + yo * yo)
-                    mi = mass[i]
-                    fr = (force[i, 0] * xo + force[i, 1] * yo) / r
-                    ft = (xo * force[i, 1] - yo * force[i, 0]) / r
+                    mi = nm[i]
+                    fr = (nf[i, 0] * xo + nf[i, 1] * yo) / r
+                    ft = (xo * nf[i, 1] - yo * nf[i, 0]) / r
                     need_t = mi * r * alpha_body - ft
-                    need_z = -force[i, 2]
+                    need_z = -nf[i, 2]
                     normal = max(-fr - mi * om2 * r, 0.0)
                     if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
-                        flag[i] = 3
-                xo = x[i, 0]
-                yo = x[i, 1]
+                        nfl[i] = 3
+                xo = nx[i, 0]
+                yo = nx[i, 1]
                 xn = c * xo - s * yo
                 yn = s * xo + c * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] = 0.0
-                x[i, 0] = xn
-                x[i, 1] = yn
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
-            force[i, 2] = 0.0
+                nv[i, 0] = (xn - xo) / dt
+                nv[i, 1] = (yn - yo) / dt
+                nv[i, 2] = 0.0
+                nx[i, 0] = xn
+                nx[i, 1] = yn
+            nf[i, 0] = 0.0
+            nf[i, 1] = 0.0
+            nf[i, 2] = 0.0
         if damp_free:
             d_mass += 0.5 * cmass * dt * (s_old + pending)
             pending = s_new
-        red[tid, R_JOIN_NEXT] = 1.0 if join_next else 0.0
-        rnd = barrier_jit(ctl, nthreads, rnd)
-        for u in range(nthreads):
-            if red[u, R_JOIN_NEXT] != 0.0:
-                joining = True
+        row[R_JOIN_NEXT] = 1.0 if join_next else 0.0
+        # the others may start the next step's own elements before this thread is through
+        barrier_arrive_jit(ctl, nthreads)
+        arrived = True
         theta += dth
         omp = om
         om = w
         done += 1
+    if arrived:
+        rnd = barrier_wait_jit(ctl, nthreads, rnd)
+        for u in range(nthreads):
+            if red[u, R_JOIN_NEXT] != 0.0:
+                joining = True
+    # the damping states back to the caller's array, each by the thread that owns it
+    for k in range(my_ne):
+        if k < my_inner or (my_side[k] & SIDE_A) != 0:
+            fdprev[my_elem[k]] = my_fd[k]
     a = acc[tid]
     a[A_DAMP] = d_damp
     a[A_MASS] = d_mass
