@@ -126,11 +126,12 @@ def test_parallel_kernel_on_one_thread_is_the_serial_kernel_to_the_bit(req):
     assert hub[K.H_DISS_DAMPING] > 0.0 and hub[K.H_RELEASES] > 0
 
 
-def _joining_start(joining: bool) -> tuple:
+def _joining_start(joining: bool = True) -> tuple:
     """The web's start (sticking contact) with nodes joining the rigid body in both threads'
     halves: five nodes on the hub turning 1 % faster than it in each (they merge at the first
-    step when ``joining``) and two nodes of the second half lifted off just inside the hub
-    (captured in the first update, merged with the nodes of both halves at the next step)."""
+    step when ``joining``: nodes joined at the last update) and two nodes of the second half
+    lifted off just inside the hub: captured in the first update, they merge with the nodes of
+    both halves at the next step."""
     serial = _start({**WEB, "contact_friction": None})
     pl, st, hub, _ = serial
     part = Partition(st.elem, st.x.shape[0], 2)
@@ -145,24 +146,63 @@ def _joining_start(joining: bool) -> tuple:
 
 
 def test_merge_with_the_rigid_body_is_booked_across_threads():
-    """The energy of the captures and merges in steps where nodes of both threads join the
-    rigid body (:func:`_joining_start`), summed over the 2 threads at those steps' extra
-    barrier, is the serial kernel's to rounding, and the state agrees as in the other tests;
-    the merges count (without the first step's, the serial kernel books less)."""
-    serial = _joining_start(True)
+    """The energy of the captures and merges of :func:`_joining_start` (the members' sum taken
+    in the contact loop), summed over 2 threads, is the serial kernel's to rounding; the state
+    agrees as in the other tests. The merges count: without the first step's, the serial
+    kernel books less."""
+    serial = _joining_start()
     par = copy.deepcopy(serial)
     _, st, hub, _ = serial
-    stepper = ParallelStepper(par[1].elem, par[1].x.shape[0], 2)
+    pst, phub = par[1], par[2]
+    stepper = ParallelStepper(pst.elem, pst.x.shape[0], 2)
     assert K.advance_jit(*_args(*serial, 20, 0.0)) == 20
     assert stepper.advance(*_args(*par, 20, 0.0)) == 20
-    pst, phub = par[1], par[2]
     assert hub[K.H_CAPTURES] == phub[K.H_CAPTURES] == 2
     assert phub[K.H_DISS_CAPTURE] == pytest.approx(hub[K.H_DISS_CAPTURE], rel=1e-10)
     assert _rel(st.x, pst.x) < 1e-12
     np.testing.assert_array_equal(st.flag, pst.flag)
-    without = _joining_start(False)
+    without = _joining_start(joining=False)
     assert K.advance_jit(*_args(*without, 20, 0.0)) == 20
     assert without[2][K.H_DISS_CAPTURE] < 0.99 * hub[K.H_DISS_CAPTURE]
+
+
+def test_nodes_sticking_in_the_contact_pass_merge_across_threads():
+    """Friction holds a sliding node in the step's contact pass (it joins the rigid body in
+    that step: the members' sum then taken in a pass of its own, behind a barrier of that
+    step). Two halves of a small model, each a node tied to the hub, a node on the hub that a
+    taut cable from it presses onto the hub, sliding with the hub's motion (friction holds
+    it), and a node on the hub turning 1 % faster than it: on 2 threads the merge energy is
+    the serial kernel's to rounding, and it is booked."""
+    pl = S.plan(WEB)
+    r_h, w0 = pl.model.hub_radius, pl.params.omega_0
+    ang = np.array([0.3, 0.5, 0.4, 2.3, 2.5, 2.4])  # per half: tied, sliding, fast
+    rad = np.array([0.5, 1.0, 1.0] * 2) * r_h
+    x = np.stack([rad * np.cos(ang), rad * np.sin(ang), np.zeros(6)], axis=1)
+    v = w0 * np.stack([-x[:, 1], x[:, 0], np.zeros(6)], axis=1)
+    v[[2, 5], :2] *= 1.01
+    flag = np.array([2, 3, 1] * 2, dtype=np.int8)
+    elem = np.array([[0, 1], [3, 4]], dtype=np.int32)
+    l0 = 0.9 * np.linalg.norm(x[[1, 4]] - x[[0, 3]], axis=1)
+
+    def state() -> tuple:
+        mass = np.full(6, 0.01)
+        hub = np.zeros(K.H_SIZE)
+        hub[K.H_OMEGA] = hub[K.H_OMEGA_PREV] = hub[K.H_OMEGA0] = w0
+        hub[K.H_J] = pl.model.hub_inertia
+        arrays = (x.copy(), v.copy(), v.copy(), mass, 1.0 / mass, flag.copy(), elem, l0)
+        arrays += (np.full(2, 1e3), np.zeros(1), False, 1e-5, np.zeros((6, 3)), hub)
+        arrays += (pl.params.control.pack(), pl.dt, 1, r_h, 1.0, 0.0, 0.3, 0.0)
+        return (*arrays, np.zeros(2), np.zeros((6, 2)))
+
+    serial, par = state(), state()
+    assert ParallelStepper(elem, 6, 2).part.n_nodes.tolist() == [3, 3]
+    assert K.advance_jit(*serial) == 1
+    assert ParallelStepper(elem, 6, 2).advance(*par) == 1
+    np.testing.assert_array_equal(serial[5], [2, 4, 1] * 2)  # both held: they stick
+    np.testing.assert_array_equal(par[5], serial[5])
+    cap = serial[13][K.H_DISS_CAPTURE]
+    assert cap > 0.0 and par[13][K.H_DISS_CAPTURE] == pytest.approx(cap, rel=1e-12)
+    assert np.max(np.abs(par[0] - serial[0])) <= 1e-15 * r_h
 
 
 def test_partition_covers_every_node_and_element_once():

@@ -18,8 +18,10 @@ the parts in the same order and solves the hub's rate itself, so every thread ha
 rate to the bit), and after the update, split: a thread arrives when its nodes are updated,
 computes its own elements of the next step (they read its own nodes only) and waits only
 before the shared ones, which read the neighbours' nodes. A step where nodes join the rigid
-body adds a third for the merge's sum (:func:`merge_sum_jit`, as the serial kernel computes
-it only then). Each thread books the energy of its nodes and elements; the driver adds the
+body takes the merge's sum in the contact loop when they joined at the last update (every
+thread knows that alike), or, when they join in this step's contact pass, in a pass of its own
+(:func:`merge_sum_jit`) behind a third barrier (the serial kernel computes the sum only in
+those steps). Each thread books the energy of its nodes and elements; the driver adds the
 threads' parts. So the arithmetic of a step is the serial kernel's but for the order of the
 sums over nodes and elements: the two agree to rounding, step by step, and on one thread they
 are the same to the bit.
@@ -376,6 +378,12 @@ def advance_part_jit(
         L_free = 0.0
         join_now = False
         om2 = om * om
+        # nodes that joined at the last update merge now: merge_loss_jit's sum over the
+        # members, here in the loop (every thread knows it alike: no barrier of its own)
+        merge_now = joining
+        B = 0.0
+        om_chord = math.sin(om * dt) / dt
+        tol = MERGE_TOL * abs(om_chord)
         for i in range(nn):
             fl = nfl[i]
             xi = nx[i, 0]
@@ -431,6 +439,12 @@ def advance_part_jit(
             I_att += nm[i] * (xi * xi + yi * yi)
             L_att += nm[i] * (xi * nv[i, 1] - yi * nv[i, 0])
             tau += xi * nf[i, 1] - yi * nf[i, 0]
+            if merge_now and fl != 2:  # (tied nodes left out, as sliding ones are above)
+                r2 = xi * xi + yi * yi
+                d = xi * nv[i, 1] - yi * nv[i, 0] - r2 * om_chord
+                if abs(d) > tol * r2:
+                    B += nm[i] * d * d / r2
+        row[R_MERGE] = B
         row[R_I_ATT] = I_att
         row[R_L_ATT] = L_att
         row[R_TAU] = tau
@@ -451,15 +465,15 @@ def advance_part_jit(
             L_free += red[u, R_L_FREE]
             if red[u, R_JOIN_NOW] != 0.0:
                 joining = True
-        if joining:  # (every thread alike) merge_loss_jit, its sum over the members' threads
-            row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt)
-            rnd = barrier_jit(ctl, nthreads, rnd)
+        if joining:  # (every thread alike) merge_loss_jit
+            if not merge_now:  # joined in this step's contact pass: the sum now, then meet
+                row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt)
+                rnd = barrier_jit(ctl, nthreads, rnd)
             if lead:
                 B = 0.0
                 for u in range(nthreads):
                     B += red[u, R_MERGE]
                 if B > 0.0:
-                    om_chord = math.sin(om * dt) / dt
                     dL = L_att - I_att * om_chord
                     d_cap += 0.5 * (B - dL * dL / (J + I_att))
             joining = False
