@@ -34,6 +34,9 @@ velocities at half steps ``v^{n-1/2}``):
    surface and keeps its angular momentum about the axis, the hub absorbs the rest at the
    next step (perfectly inelastic); with friction it slides from there. A sliding node is
    turned about the axis by its tangential impulse (``x x v`` exact), moves freely in z.
+   One source (:func:`_update_nodes`) compiled twice: in IEEE order for the runs without
+   mass damping (their results bit for bit those of the kernel before the bookkeeping) and
+   with fast-math for the runs with it (fused multiply-adds: they round differently).
 5. **Bookkeeping.** The energy each mechanism dissipates (cable damping, mass damping,
    friction, captures and merges with the rigid body) and the torque's impulse ``sum M dt``
    are accumulated in ``hub`` as scalar sums inside the loops above, paired with the
@@ -113,13 +116,19 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
     dissipates ``dt/2 (fd^n d^n + fd^{n-1} d^{n-1}) . (v_b - v_a)^{n-1/2}`` with the chord one
     step back ``d^{n-1} = d^n - dt (v_b - v_a)``. ``fdprev`` (E,) holds each element's ``fd``
     of the last step (0 when slack or undamped) and is updated here.
+
+    The node indices are read as unsigned (``elem`` holds indices ``>= 0``): numba then
+    leaves out the test for a negative index (wraparound) at each of the loop's 18 accesses
+    to ``x``, ``v`` and ``force`` by node (about as much time as the energy booking takes,
+    docs/benchmarks.md, "FE"); the arithmetic is unchanged.
     """
     E = elem.shape[0]
     damped = beta > 0.0
     diss = 0.0
+    ends = elem.view(np.uint32)  # node indices as unsigned: no negative-index wraparound
     for e in range(E):
-        a = elem[e, 0]
-        b = elem[e, 1]
+        a = ends[e, 0]
+        b = ends[e, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
@@ -182,6 +191,179 @@ def merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt):
     return 0.5 * (B - dL * dL / (J + I_att))
 
 
+@njit(inline="always", nogil=True, cache=True)
+def coil_back_jit(x, v, mass, flag, i, r_h, friction):
+    """Coil-back of the free node ``i`` that ended inside the hub (radius ``r_h`` [m]): put on
+    the surface, keeping its angular momentum about z; with ``friction`` it slides there
+    (flag 3, its axial velocity kept), else it sticks (flag 1, axial velocity 0) and merges
+    with the rigid body at the next step. Returns the kinetic energy lost now [J]: the radial
+    velocity, the tangential speed ``lz/r -> lz/r_h`` and (sticking) the axial velocity."""
+    rh2 = r_h * r_h
+    r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+    lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
+    r = math.sqrt(r2)
+    mi = mass[i]
+    loss = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] - lz * lz / rh2
+    if r > 0.0:
+        sc = r_h / r
+        x[i, 0] *= sc
+        x[i, 1] *= sc
+    else:
+        x[i, 0] = r_h
+    wn = lz / rh2
+    v[i, 0] = -wn * x[i, 1]
+    v[i, 1] = wn * x[i, 0]
+    if friction:
+        flag[i] = 3
+        return 0.5 * mi * loss
+    lost = 0.5 * mi * (loss + v[i, 2] * v[i, 2])
+    v[i, 2] = 0.0
+    flag[i] = 1
+    return lost
+
+
+@njit(inline="always", nogil=True, cache=True)
+def _update_nodes(
+    x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+    om2, alpha_body, d_cap
+):  # fmt: skip
+    """Step 4 of :func:`advance_jit`, the nodes' update (compiled into the two functions
+    below). Free nodes: ``v += dt F / m - cd (v - om_free e_z x x)`` (``cd = c dt``, the mass
+    damping, 0 without), ``x += dt v``, coil-back (:func:`coil_back_jit`). Sliding nodes turned
+    about the axis by their tangential impulse. Attached nodes rotated by the hub's ``w dt``
+    (``c``, ``s``: its cosine and sine), a gripped one (flag 4) set to slide when it needs more
+    than ``mu N``. The force is zeroed. Returns ``(s_old, s_new, d_cap, caught, joined,
+    pending_f)``: the sums ``sum m r . v`` over the free nodes of the relative velocity
+    ``r = v^{n-1/2} - om_free e_z x x^n`` with the velocity before and after (the mass
+    damping's dissipation), ``d_cap`` plus the energy lost in captures [J], their count,
+    whether nodes join the rigid body at the next step, and the friction heat booked at the
+    next step [J]."""
+    rh2 = r_h * r_h
+    s_old = 0.0
+    s_new = 0.0
+    caught = 0.0
+    joined = False
+    pending_f = 0.0
+    damp_free = cd > 0.0
+    for i in range(x.shape[0]):
+        if flag[i] == 0:
+            im = dt * inv_mass[i]
+            xi = x[i, 0]  # the node in locals: loaded and stored once
+            yi = x[i, 1]
+            vx = v[i, 0]
+            vy = v[i, 1]
+            vz = v[i, 2]
+            if damp_free:
+                rx = vx + om_free * yi
+                ry = vy - om_free * xi
+                rz = vz
+                mi = mass[i]
+                s_old += mi * (rx * vx + ry * vy + rz * vz)
+                vx += force[i, 0] * im - cd * rx
+                vy += force[i, 1] * im - cd * ry
+                vz += force[i, 2] * im - cd * rz
+                s_new += mi * (rx * vx + ry * vy + rz * vz)
+            else:
+                vx += force[i, 0] * im
+                vy += force[i, 1] * im
+                vz += force[i, 2] * im
+            v[i, 0] = vx
+            v[i, 1] = vy
+            v[i, 2] = vz
+            xi += dt * vx
+            yi += dt * vy
+            x[i, 0] = xi
+            x[i, 1] = yi
+            x[i, 2] += dt * vz
+            if xi * xi + yi * yi < rh2:
+                d_cap += coil_back_jit(x, v, mass, flag, i, r_h, friction)
+                caught += 1.0
+                joined = joined or not friction
+        elif flag[i] == 3:
+            # sliding on the surface: the tangential impulse turns it about the axis
+            xo = x[i, 0]
+            yo = x[i, 1]
+            r2 = xo * xo + yo * yo
+            lz0 = xo * v[i, 1] - yo * v[i, 0]
+            vz0 = v[i, 2]
+            lz = lz0 + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
+            sa = min(max(lz * dt / r2, -1.0), 1.0)
+            ca = math.sqrt(1.0 - sa * sa)
+            xn = ca * xo - sa * yo
+            yn = sa * xo + ca * yo
+            v[i, 0] = (xn - xo) / dt
+            v[i, 1] = (yn - yo) / dt
+            v[i, 2] += dt * inv_mass[i] * force[i, 2]
+            x[i, 0] = xn
+            x[i, 1] = yn
+            x[i, 2] += dt * v[i, 2]
+            if fric[i, 0] != 0.0 or fric[i, 1] != 0.0:  # this step's friction force ...
+                rs = math.sqrt(r2)
+                pending_f -= (
+                    0.5 * dt * (fric[i, 0] * (lz / rs - rs * w) + fric[i, 1] * v[i, 2])
+                )  # ... with the slip it leaves, booked at the next step
+                fric[i, 0] = 0.0
+                fric[i, 1] = 0.0
+            # slip reversed within the step (the friction, with the hub's recoil, took it
+            # out): the node sticks; the body takes its momentum at the next step
+            if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
+                flag[i] = 4
+                d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]  # (merges at the next step)
+                joined = True
+        else:
+            if flag[i] == 4:
+                # sticking by friction: slips at the next step if it needs more than mu N
+                xo = x[i, 0]
+                yo = x[i, 1]
+                r = math.sqrt(xo * xo + yo * yo)
+                mi = mass[i]
+                fr = (force[i, 0] * xo + force[i, 1] * yo) / r
+                ft = (xo * force[i, 1] - yo * force[i, 0]) / r
+                need_t = mi * r * alpha_body - ft
+                need_z = -force[i, 2]
+                normal = max(-fr - mi * om2 * r, 0.0)
+                if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
+                    flag[i] = 3
+            xo = x[i, 0]
+            yo = x[i, 1]
+            xn = c * xo - s * yo
+            yn = s * xo + c * yo
+            v[i, 0] = (xn - xo) / dt
+            v[i, 1] = (yn - yo) / dt
+            v[i, 2] = 0.0
+            x[i, 0] = xn
+            x[i, 1] = yn
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+        force[i, 2] = 0.0
+    return s_old, s_new, d_cap, caught, joined, pending_f
+
+
+@njit(nogil=True, cache=True)
+def update_nodes_jit(
+    x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+    om2, alpha_body, d_cap
+):  # fmt: skip
+    """:func:`_update_nodes` in IEEE order: the runs without mass damping, bit for bit."""
+    return _update_nodes(
+        x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w,
+        om, om2, alpha_body, d_cap,
+    )  # fmt: skip
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def update_nodes_damped_jit(
+    x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+    om2, alpha_body, d_cap
+):  # fmt: skip
+    """:func:`_update_nodes` with fast-math (fused multiply-adds, sums reassociated): the runs
+    with mass damping, which round differently from the same arithmetic done in order."""
+    return _update_nodes(
+        x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w,
+        om, om2, alpha_body, d_cap,
+    )  # fmt: skip
+
+
 SWITCH_BAND = 1e-12  # relative band of l^2 about l0^2 in which a switch is not yet counted
 
 
@@ -198,9 +380,10 @@ def switch_forces_jit(x, elem, l0, kel, ez, use_ez, force, cross, active):
     """
     E = elem.shape[0]
     n_active = 0
+    ends = elem.view(np.uint32)  # as in cable_forces_jit
     for e in range(E):
-        a = elem[e, 0]
-        b = elem[e, 1]
+        a = ends[e, 0]
+        b = ends[e, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
@@ -428,7 +611,6 @@ def advance_jit(
     prescribed = prescribes_rate_jit(ctrl)
     omega_0 = hub[H_OMEGA0]
     arm_length = hub[H_ARM_LENGTH]
-    rh2 = r_h * r_h
     work = hub[H_WORK]
     work_abs = hub[H_WORK_ABS]
     captures = hub[H_CAPTURES]
@@ -591,113 +773,19 @@ def advance_jit(
                 vprev[i, 1] = v[i, 1]
                 vprev[i, 2] = v[i, 2]
         d_fric += pending_f
-        pending_f = 0.0
-        s_old = 0.0  # sum m (v - Omega e_z x x) . v, the velocity before ...
-        s_new = 0.0  # ... and after the update (mass damping's dissipation)
-        for i in range(P):
-            if flag[i] == 0:
-                im = dt * inv_mass[i]
-                if damp_free:
-                    rx = v[i, 0] + om_free * x[i, 1]
-                    ry = v[i, 1] - om_free * x[i, 0]
-                    rz = v[i, 2]
-                    mi = mass[i]
-                    s_old += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
-                    v[i, 0] += force[i, 0] * im - cd * rx
-                    v[i, 1] += force[i, 1] * im - cd * ry
-                    v[i, 2] += force[i, 2] * im - cd * rz
-                    s_new += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
-                else:
-                    v[i, 0] += force[i, 0] * im
-                    v[i, 1] += force[i, 1] * im
-                    v[i, 2] += force[i, 2] * im
-                x[i, 0] += dt * v[i, 0]
-                x[i, 1] += dt * v[i, 1]
-                x[i, 2] += dt * v[i, 2]
-                r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
-                if r2 < rh2:
-                    # coil-back: stick to the surface, keep the angular momentum about z
-                    lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
-                    r = math.sqrt(r2)
-                    mi = mass[i]
-                    # lost: the radial velocity, the tangential speed lz/r -> lz/r_h, and
-                    # (sticking) the axial velocity and the merge with the body at rate w
-                    loss = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] - lz * lz / rh2
-                    if r > 0.0:
-                        sc = r_h / r
-                        x[i, 0] *= sc
-                        x[i, 1] *= sc
-                    else:
-                        x[i, 0] = r_h
-                    wn = lz / rh2
-                    v[i, 0] = -wn * x[i, 1]
-                    v[i, 1] = wn * x[i, 0]
-                    if friction:
-                        flag[i] = 3  # slides on the surface, keeps its axial velocity
-                        d_cap += 0.5 * mi * loss
-                    else:
-                        d_cap += 0.5 * mi * (loss + v[i, 2] * v[i, 2])  # (merges next step)
-                        joining = True
-                        v[i, 2] = 0.0
-                        flag[i] = 1
-                    captures += 1.0
-            elif flag[i] == 3:
-                # sliding on the surface: the tangential impulse turns it about the axis
-                xo = x[i, 0]
-                yo = x[i, 1]
-                r2 = xo * xo + yo * yo
-                lz0 = xo * v[i, 1] - yo * v[i, 0]
-                vz0 = v[i, 2]
-                lz = lz0 + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
-                sa = min(max(lz * dt / r2, -1.0), 1.0)
-                ca = math.sqrt(1.0 - sa * sa)
-                xn = ca * xo - sa * yo
-                yn = sa * xo + ca * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] += dt * inv_mass[i] * force[i, 2]
-                x[i, 0] = xn
-                x[i, 1] = yn
-                x[i, 2] += dt * v[i, 2]
-                if fric[i, 0] != 0.0 or fric[i, 1] != 0.0:  # this step's friction force ...
-                    rs = math.sqrt(r2)
-                    pending_f -= (
-                        0.5 * dt * (fric[i, 0] * (lz / rs - rs * w) + fric[i, 1] * v[i, 2])
-                    )  # ... with the slip it leaves, booked at the next step
-                    fric[i, 0] = 0.0
-                    fric[i, 1] = 0.0
-                # slip reversed within the step (the friction, with the hub's recoil, took it
-                # out): the node sticks; the body takes its momentum at the next step
-                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
-                    flag[i] = 4
-                    d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]  # (merges at the next step)
-                    joining = True
-            else:
-                if flag[i] == 4:
-                    # sticking by friction: slips at the next step if it needs more than mu N
-                    xo = x[i, 0]
-                    yo = x[i, 1]
-                    r = math.sqrt(xo * xo + yo * yo)
-                    mi = mass[i]
-                    fr = (force[i, 0] * xo + force[i, 1] * yo) / r
-                    ft = (xo * force[i, 1] - yo * force[i, 0]) / r
-                    need_t = mi * r * alpha_body - ft
-                    need_z = -force[i, 2]
-                    normal = max(-fr - mi * om2 * r, 0.0)
-                    if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
-                        flag[i] = 3
-                xo = x[i, 0]
-                yo = x[i, 1]
-                xn = c * xo - s * yo
-                yn = s * xo + c * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] = 0.0
-                x[i, 0] = xn
-                x[i, 1] = yn
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
-            force[i, 2] = 0.0
+        if damp_free:
+            u = update_nodes_damped_jit(
+                x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu,
+                c, s, w, om, om2, alpha_body, d_cap,
+            )  # fmt: skip
+        else:
+            u = update_nodes_jit(
+                x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu,
+                c, s, w, om, om2, alpha_body, d_cap,
+            )  # fmt: skip
+        s_old, s_new, d_cap, caught, joined, pending_f = u
+        captures += caught
+        joining = joining or joined
         if damp_free:
             # the step's dissipation pairs this step's force with v^{n-1/2} and the last
             # step's force with it too (the scheme's energy, as for the cables)
