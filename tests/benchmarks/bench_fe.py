@@ -11,6 +11,12 @@ defaults (damping 0.05, mass_damping 0.02 1/s, contact_friction 0.3), interleave
 the least time of each; the ratios, with the machine's load average before and after. Then
 the shortest request of the case (the defaults) as a whole run.
 
+The energy booking's cost (issue 12, ``--bookkeeping [COMMIT]`` for this part alone): the
+step of today's kernel and of ``core/fe/kernels.py`` as it was before the booking (loaded from
+git beside it, both compiled in this process) from the same states, interleaved, under the bare,
+the example's and the default model; the least and the median of the repeats, the ratios to the
+old kernel's example step, and whether the end positions are bit for bit the old kernel's.
+
 Threads and stiffness (issue 17), paired in the same run: the step from the same states of the
 default run on 1 and 2 threads (``threads``), interleaved, the least and the median of the
 repeats; then whole runs of the shortest request (300 s; 10 s with ``--quick``) at
@@ -19,6 +25,7 @@ repeats; then whole runs of the shortest request (300 s; 10 s with ``--quick``) 
 
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py          # full (200 s)
     PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --quick  # 10 s simulated
+    PYTHONPATH=backend .venv/bin/python tests/benchmarks/bench_fe.py --bookkeeping  # issue 12
 """
 
 from __future__ import annotations
@@ -219,6 +226,128 @@ def whole_runs(t_end: float) -> list[dict]:
     return rows
 
 
+BEFORE_BOOKKEEPING = "fc3229e"  # the last commit of core/fe/kernels.py without the energy booking
+
+
+def load_kernels(commit: str):  # type: ignore[no-untyped-def]
+    """``core/fe/kernels.py`` as it was at ``commit`` (git), compiled beside today's: the file
+    is written to a temporary folder and imported as a module of ``spinweb.core.fe`` (so its
+    relative imports find today's ``_numba`` and ``control_kernels``)."""
+    import importlib.util
+    import tempfile
+
+    src = subprocess.run(
+        ["git", "-C", str(ROOT), "show", f"{commit}:backend/spinweb/core/fe/kernels.py"],
+        capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
+    folder = Path(tempfile.gettempdir()) / f"spinweb-kernels-{commit}"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"kernels_{commit}.py"
+    if not path.exists() or path.read_text() != src:
+        path.write_text(src)
+    name = f"spinweb.core.fe._kernels_{commit}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def default_states(times: tuple[float, ...]) -> dict:
+    """The default run's state ``(x, v, flag, omega)`` at each of ``times`` [s]."""
+    base = default_case(max(times) or 1.0)
+    states = {}
+    for T in times:
+        if T == 0.0:
+            pl = solver.plan(base)
+            m = pl.model
+            states[T] = (m.x, initial_velocity(m, pl.params.omega_0), m.flag, pl.params.omega_0)
+        else:
+            fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
+            states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
+    return states
+
+
+def bookkeeping_paired(
+    times: tuple[float, ...],
+    steps: int,
+    repeats: int,
+    kernels: dict | None = None,
+    states: dict | None = None,
+) -> dict:
+    """Issue 12's check: the step's cost with the energy booking against the kernel before it,
+    both compiled in this process, from the same states of the default run, interleaved.
+
+    ``kernels`` maps a name to a kernels module (default: ``"old"``, core/fe/kernels.py at
+    ``BEFORE_BOOKKEEPING``, and ``"new"``, today's). Each runs ``steps`` steps from the state
+    at each of ``times`` under the bare model (undamped, sticking), the example's (damping
+    0.05, sticking) and the defaults, ``repeats`` times in turn; the least and the median ns
+    per element-step of each, their means over the states, the ratios to the old kernel's
+    example (the 6.1-ns case of the FE benchmark), and the largest difference of the end
+    positions from the first kernel's under the same model (0.0: bit for bit the same).
+    """
+    if kernels is None:
+        kernels = {"old": load_kernels(BEFORE_BOOKKEEPING), "new": K}
+    if states is None:
+        states = default_states(times)
+    base = default_case(max(times) or 1.0)
+    models = {"bare": BARE, "example": EXAMPLE, "defaults": {}}
+    plans = {k: solver.plan({**base, **v}) for k, v in models.items()}
+    samples: dict[str, dict[str, list[float]]] = {}
+    ends: dict[str, np.ndarray] = {}
+    load0 = os.getloadavg()
+    for rep in range(repeats + 1):  # the first round compiles and warms up
+        for T, state in states.items():
+            for model, pl in plans.items():
+                for kname, mod in kernels.items():
+                    st, hub, beta = _start_state(pl, *state)
+                    p = pl.params
+                    args = [*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt,
+                            steps, pl.model.hub_radius, p.hold_factor, p.mass_damping,
+                            p.friction_coefficient, T]  # fmt: skip
+                    if "fdprev" in mod.advance_jit.py_func.__code__.co_varnames:
+                        args += [st.fdprev, st.fric]
+                    t0 = time.perf_counter()
+                    mod.advance_jit(*args)
+                    ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
+                    key = f"{kname} {model}"
+                    if rep > 0:
+                        samples.setdefault(key, {}).setdefault(f"{T:g} s", []).append(ns)
+                    else:
+                        ends[f"{key} {T:g} s"] = st.x.copy()
+    load1 = os.getloadavg()
+    least = {k: {s: min(v) for s, v in d.items()} for k, d in samples.items()}
+    median = {k: {s: float(np.median(v)) for s, v in d.items()} for k, d in samples.items()}
+    mean_least = {k: float(np.mean(list(d.values()))) for k, d in least.items()}
+    mean_median = {k: float(np.mean(list(d.values()))) for k, d in median.items()}
+    first = next(iter(kernels))
+    ref = f"{first} example"
+    diff = {
+        f"{kname} {model}": max(
+            float(
+                np.max(np.abs(ends[f"{kname} {model} {T:g} s"] - ends[f"{first} {model} {T:g} s"]))
+            )
+            for T in states
+        )
+        for kname in kernels
+        for model in models
+    }
+    return {
+        "steps": steps,
+        "repeats": repeats,
+        "least_ns_per_element_step": least,
+        "median_ns_per_element_step": median,
+        "mean_least": mean_least,
+        "mean_median": mean_median,
+        f"over_{first}_example_least": {k: v / mean_least[ref] for k, v in mean_least.items()},
+        f"over_{first}_example_median": {k: v / mean_median[ref] for k, v in mean_median.items()},
+        f"end_position_difference_from_{first}_m": diff,
+        "load_average_before": load0,
+        "load_average_after": load1,
+    }
+
+
 def cpu_model() -> str:
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
@@ -271,8 +400,31 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="10 s simulated instead of 200 s")
     ap.add_argument("--json", type=Path, help="write the figures to this file")
     ap.add_argument("--threads-only", action="store_true", help="only the threads/stiffness part")
+    ap.add_argument(
+        "--bookkeeping",
+        metavar="COMMIT",
+        nargs="?",
+        const=BEFORE_BOOKKEEPING,
+        help="only the step against core/fe/kernels.py at COMMIT (default: the last one "
+        f"before the energy booking, {BEFORE_BOOKKEEPING}), both in this process",
+    )
     args = ap.parse_args()
     t_end = 10.0 if args.quick else 200.0
+    if args.bookkeeping:
+        res = {
+            "machine": {"cpu": cpu_model(), "cores": os.cpu_count()},
+            "against": args.bookkeeping,
+            "bookkeeping_paired": bookkeeping_paired(
+                PHASES["quick" if args.quick else "full"],
+                300 if args.quick else 1000,
+                3 if args.quick else 9,
+                kernels={"old": load_kernels(args.bookkeeping), "new": K},
+            ),
+        }
+        print(json.dumps(res, indent=2))
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=2))
+        return
     if args.threads_only:
         res = {
             "machine": {"cpu": cpu_model(), "cores": os.cpu_count()},
@@ -354,6 +506,9 @@ def main() -> None:
         "peak_rss_MB": rss / 1e6,
         "scaling": scaling,
         "paired_step_cost": pair,
+        "bookkeeping_paired": bookkeeping_paired(
+            PHASES["quick" if args.quick else "full"], 1000, 3 if args.quick else 9
+        ),
         "default_request_run": default_run,
         "threads_paired": threads_paired(
             PHASES["quick" if args.quick else "full"],
