@@ -294,28 +294,42 @@ def bookkeeping_paired(
     base = default_case(max(times) or 1.0)
     models = {"bare": BARE, "example": EXAMPLE, "defaults": {}}
     plans = {k: solver.plan({**base, **v}) for k, v in models.items()}
+    # one set of state arrays per state and model, refilled in place before each kernel's run:
+    # every kernel works on the same memory (the arrays' addresses, their cache-line and 4-KiB
+    # offsets from each other, change a step's time by up to ~7 % from one allocation to the
+    # next), and the kernels' order turns by one each repeat
+    runs = {}
+    for T, state in states.items():
+        for model, pl in plans.items():
+            st, hub, beta = _start_state(pl, *state)
+            p = pl.params
+            args = (*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt, steps,
+                    pl.model.hub_radius, p.hold_factor, p.mass_damping, p.friction_coefficient,
+                    T)  # fmt: skip
+            work = (st.x, st.v, st.vprev, st.flag, st.force, hub, st.fdprev, st.fric)
+            runs[T, model] = (st, args, work, tuple(a.copy() for a in work))
+    names = list(kernels)
     samples: dict[str, dict[str, list[float]]] = {}
     ends: dict[str, np.ndarray] = {}
     load0 = os.getloadavg()
     for rep in range(repeats + 1):  # the first round compiles and warms up
-        for T, state in states.items():
-            for model, pl in plans.items():
-                for kname, mod in kernels.items():
-                    st, hub, beta = _start_state(pl, *state)
-                    p = pl.params
-                    args = [*st.kernel_arrays(), beta, st.force, hub, p.control.pack(), pl.dt,
-                            steps, pl.model.hub_radius, p.hold_factor, p.mass_damping,
-                            p.friction_coefficient, T]  # fmt: skip
-                    if "fdprev" in mod.advance_jit.py_func.__code__.co_varnames:
-                        args += [st.fdprev, st.fric]
-                    t0 = time.perf_counter()
-                    mod.advance_jit(*args)
-                    ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
-                    key = f"{kname} {model}"
-                    if rep > 0:
-                        samples.setdefault(key, {}).setdefault(f"{T:g} s", []).append(ns)
-                    else:
-                        ends[f"{key} {T:g} s"] = st.x.copy()
+        order = names[rep % len(names) :] + names[: rep % len(names)]
+        for (T, model), (st, args, work, start) in runs.items():
+            for kname in order:
+                mod = kernels[kname]
+                for a, a0 in zip(work, start, strict=True):
+                    a[...] = a0
+                call = args
+                if "fdprev" in mod.advance_jit.py_func.__code__.co_varnames:
+                    call = (*args, st.fdprev, st.fric)
+                t0 = time.perf_counter()
+                mod.advance_jit(*call)
+                ns = (time.perf_counter() - t0) / (steps * st.elem.shape[0]) * 1e9
+                key = f"{kname} {model}"
+                if rep > 0:
+                    samples.setdefault(key, {}).setdefault(f"{T:g} s", []).append(ns)
+                else:
+                    ends[f"{key} {T:g} s"] = st.x.copy()
     load1 = os.getloadavg()
     least = {k: {s: min(v) for s, v in d.items()} for k, d in samples.items()}
     median = {k: {s: float(np.median(v)) for s, v in d.items()} for k, d in samples.items()}

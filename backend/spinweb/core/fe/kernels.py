@@ -223,6 +223,112 @@ def coil_back_jit(x, v, mass, flag, i, r_h, friction):
 
 
 @njit(inline="always", nogil=True, cache=True)
+def _contact_sums(
+    x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, damp_free, d_cap, d_fric
+):  # fmt: skip
+    """Step 2 of :func:`advance_jit` (compiled into the two functions below): the lift-off of
+    nodes in contact, the Coulomb friction of re-captured ones (their friction force added to
+    ``force``, kept in ``fric`` for the booking), and the rigid body's sums. Returns
+    ``(I_att, L_att, tau, I_free, L_free, released, d_cap, d_fric, joined)``: the attached
+    nodes' ``sum m r^2`` [kg m^2], ``sum m (x x v)_z`` [kg m^2/s] and the cables' torque on
+    them [N m]; the same two sums of the free nodes (``damp_free`` only, for the mass
+    damping's rigid rotation); the count of nodes that lifted off; ``d_cap`` and ``d_fric``
+    plus this step's capture loss and friction heat [J]; whether nodes join the rigid body."""
+    I_att = 0.0
+    L_att = 0.0
+    tau = 0.0
+    I_free = 0.0
+    L_free = 0.0
+    released = 0.0
+    joined = False
+    om2 = om * om
+    for i in range(x.shape[0]):
+        fl = flag[i]
+        xi = x[i, 0]
+        yi = x[i, 1]
+        if fl == 1:
+            r = math.sqrt(xi * xi + yi * yi)
+            fr = (force[i, 0] * xi + force[i, 1] * yi) / r
+            if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
+                flag[i] = 0
+                released += 1.0
+                fl = 0
+        elif fl >= 3:
+            # friction contact of a re-captured node: unilateral normal force, Coulomb slip
+            r = math.sqrt(xi * xi + yi * yi)
+            mi = mass[i]
+            fr = (force[i, 0] * xi + force[i, 1] * yi) / r
+            if fl == 3:
+                wn = (xi * v[i, 1] - yi * v[i, 0]) / (r * r)
+            else:
+                wn = om
+            normal = -fr - mi * wn * wn * r
+            if normal < -LIFT_OFF_NOISE:
+                flag[i] = 0
+                released += 1.0
+                fl = 0
+            elif fl == 3:
+                normal = max(normal, 0.0)
+                ft = (xi * force[i, 1] - yi * force[i, 0]) / r
+                # trial slip at the next half step, the hub's rate extrapolated
+                st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
+                sz = v[i, 2] + dt * force[i, 2] / mi
+                sn = math.sqrt(st * st + sz * sz)
+                # slip the friction can take out in a step, the hub's recoil included
+                if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
+                    flag[i] = 4  # friction holds it: it sticks, the hub takes its momentum
+                    fl = 4
+                    # the slip left is taken out inelastically: its axial velocity now,
+                    # its rate about the body's in the merge below
+                    d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
+                    joined = True
+                else:
+                    gn = mu * normal
+                    gt = -gn * st / sn
+                    force[i, 0] -= gt * yi / r
+                    force[i, 1] += gt * xi / r
+                    force[i, 2] -= gn * sz / sn
+                    tau -= r * gt  # the reaction on the hub
+                    # heat, paired as the scheme's energy is: this step's and the last
+                    # step's friction force (booked there) with the slip at n - 1/2
+                    gz = -gn * sz / sn
+                    d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * v[i, 2])
+                    fric[i, 0] = gt
+                    fric[i, 1] = gz
+                    continue
+        if fl == 0:
+            if damp_free:
+                I_free += mass[i] * (xi * xi + yi * yi)
+                L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+            continue
+        I_att += mass[i] * (xi * xi + yi * yi)
+        L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
+        tau += xi * force[i, 1] - yi * force[i, 0]
+    return I_att, L_att, tau, I_free, L_free, released, d_cap, d_fric, joined
+
+
+@njit(nogil=True, cache=True)
+def contact_sums_jit(
+    x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, damp_free, d_cap, d_fric
+):  # fmt: skip
+    """:func:`_contact_sums` in IEEE order: the runs without mass damping, bit for bit."""
+    return _contact_sums(
+        x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, damp_free, d_cap, d_fric
+    )
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def contact_sums_damped_jit(
+    x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, damp_free, d_cap, d_fric
+):  # fmt: skip
+    """:func:`_contact_sums` with fast-math: the runs with mass damping
+    (:func:`update_nodes_damped_jit`)."""
+    return _contact_sums(
+        x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, damp_free, d_cap, d_fric
+    )
+
+
+@njit(inline="always", nogil=True, cache=True)
 def _update_nodes(
     x, v, mass, inv_mass, flag, force, fric, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
     om2, alpha_body, d_cap
@@ -657,74 +763,20 @@ def advance_jit(
         else:
             d_damp += cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt)
         # 2. lift-off and the rigid body's sums
-        I_att = 0.0
-        L_att = 0.0
-        tau = 0.0
-        I_free = 0.0
-        L_free = 0.0
+        if damp_free:
+            sums = contact_sums_damped_jit(
+                x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, True, d_cap,
+                d_fric,
+            )  # fmt: skip
+        else:
+            sums = contact_sums_jit(
+                x, v, mass, flag, force, fric, dt, hold, om, omp, J, I_prev, mu, False, d_cap,
+                d_fric,
+            )  # fmt: skip
+        I_att, L_att, tau, I_free, L_free, released, d_cap, d_fric, joined = sums
+        releases += released
+        joining = joining or joined
         om2 = om * om
-        for i in range(P):
-            fl = flag[i]
-            xi = x[i, 0]
-            yi = x[i, 1]
-            if fl == 1:
-                r = math.sqrt(xi * xi + yi * yi)
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
-                if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
-                    flag[i] = 0
-                    releases += 1.0
-                    fl = 0
-            elif fl >= 3:
-                # friction contact of a re-captured node: unilateral normal force, Coulomb slip
-                r = math.sqrt(xi * xi + yi * yi)
-                mi = mass[i]
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
-                if fl == 3:
-                    wn = (xi * v[i, 1] - yi * v[i, 0]) / (r * r)
-                else:
-                    wn = om
-                normal = -fr - mi * wn * wn * r
-                if normal < -LIFT_OFF_NOISE:
-                    flag[i] = 0
-                    releases += 1.0
-                    fl = 0
-                elif fl == 3:
-                    normal = max(normal, 0.0)
-                    ft = (xi * force[i, 1] - yi * force[i, 0]) / r
-                    # trial slip at the next half step, the hub's rate extrapolated
-                    st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
-                    sz = v[i, 2] + dt * force[i, 2] / mi
-                    sn = math.sqrt(st * st + sz * sz)
-                    # slip the friction can take out in a step, the hub's recoil included
-                    if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
-                        flag[i] = 4  # friction holds it: it sticks, the hub takes its momentum
-                        fl = 4
-                        # the slip left is taken out inelastically: its axial velocity now,
-                        # its rate about the body's in the merge below
-                        d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
-                        joining = True
-                    else:
-                        gn = mu * normal
-                        gt = -gn * st / sn
-                        force[i, 0] -= gt * yi / r
-                        force[i, 1] += gt * xi / r
-                        force[i, 2] -= gn * sz / sn
-                        tau -= r * gt  # the reaction on the hub
-                        # heat, paired as the scheme's energy is: this step's and the last
-                        # step's friction force (booked there) with the slip at n - 1/2
-                        gz = -gn * sz / sn
-                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * v[i, 2])
-                        fric[i, 0] = gt
-                        fric[i, 1] = gz
-                        continue
-            if fl == 0:
-                if damp_free:
-                    I_free += mass[i] * (xi * xi + yi * yi)
-                    L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
-                continue
-            I_att += mass[i] * (xi * xi + yi * yi)
-            L_att += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
-            tau += xi * force[i, 1] - yi * force[i, 0]
         if joining:
             d_cap += merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt)
             joining = False
