@@ -34,9 +34,10 @@ velocities at half steps ``v^{n-1/2}``):
    surface and keeps its angular momentum about the axis, the hub absorbs the rest at the
    next step (perfectly inelastic); with friction it slides from there. A sliding node is
    turned about the axis by its tangential impulse (``x x v`` exact), moves freely in z.
-   One source (:func:`_update_nodes`) compiled twice: in IEEE order for the runs without
-   mass damping (their results bit for bit those of the kernel before the bookkeeping) and
-   with fast-math for the runs with it (fused multiply-adds: they round differently).
+   Steps 2 and 4 are each one source (:func:`_contact_sums`, :func:`_update_nodes`) compiled
+   twice: in IEEE order for the runs without mass damping (bit for bit what they gave when
+   these loops were written out here) and with fast-math for the runs with it (fused
+   multiply-adds: they round differently; docs/benchmarks.md, "FE").
 5. **Bookkeeping.** The energy each mechanism dissipates (cable damping, mass damping,
    friction, captures and merges with the rigid body) and the torque's impulse ``sum M dt``
    are accumulated in ``hub`` as scalar sums inside the loops above, paired with the
