@@ -1,6 +1,6 @@
 """Benchmark: the HTTP path of one analytical run, through a real ``uvicorn`` process.
 
-Usage: ``python tests/benchmarks/bench_http.py [--quick] [--also SRC ...]``. Prints a
+Usage: ``python tests/benchmarks/bench_http.py [--quick] [--stacks] [--also SRC ...]``. Prints a
 Markdown table for docs/benchmarks.md.
 
 The server runs in a subprocess (``uvicorn spinweb.api:app``, one process, on 127.0.0.1);
@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import argparse
 import copy
+import http.client
+import json
 import math
 import os
 import socket
@@ -56,12 +58,12 @@ def _free_port() -> int:
 class Server:
     """``uvicorn spinweb.api:app`` in a subprocess, on a free port of 127.0.0.1."""
 
-    def __init__(self, src: Path, data: Path) -> None:
+    def __init__(self, src: Path, data: Path, extra: list[str]) -> None:
         self.port = _free_port()
         env = dict(os.environ, PYTHONPATH=str(src / "backend"), SPINWEB_DATA_DIR=str(data))
         env.pop("SPINWEB_API_KEY", None)
         cmd = [sys.executable, "-m", "uvicorn", "spinweb.api:app", "--port", str(self.port)]
-        cmd += ["--host", "127.0.0.1", "--log-level", "warning", "--no-access-log"]
+        cmd += ["--host", "127.0.0.1", "--log-level", "warning", "--no-access-log", *extra]
         data.mkdir(parents=True, exist_ok=True)
         self.proc = subprocess.Popen(cmd, env=env, cwd=str(data))
         self.base = f"http://127.0.0.1:{self.port}"
@@ -84,6 +86,60 @@ class Server:
             self.proc.wait()
 
 
+class StdlibClient:
+    """``http.client.HTTPConnection``: one kept-alive connection, the body read whole."""
+
+    def __init__(self, port: int) -> None:
+        self.conn = http.client.HTTPConnection("127.0.0.1", port, timeout=600)
+
+    def get(self, path: str) -> int:
+        self.conn.request("GET", path)
+        return self._read()
+
+    def post(self, path: str, body: bytes) -> int:
+        self.conn.request("POST", path, body=body, headers={"Content-Type": "application/json"})
+        return self._read()
+
+    def _read(self) -> int:
+        r = self.conn.getresponse()
+        data = r.read()
+        assert r.status == 200, data[:200]
+        return len(data)
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+class HttpxClient:
+    """``httpx.Client`` with keep-alive (what the project's tests use)."""
+
+    def __init__(self, base: str) -> None:
+        self.client = httpx.Client(base_url=base, timeout=600)
+
+    def get(self, path: str) -> int:
+        r = self.client.get(path)
+        assert r.status_code == 200, r.text[:200]
+        return len(r.content)
+
+    def post(self, path: str, body: bytes) -> int:
+        r = self.client.post(path, content=body, headers={"Content-Type": "application/json"})
+        assert r.status_code == 200, r.text[:200]
+        return len(r.content)
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def _stack() -> str:
+    """The event loop and HTTP parser uvicorn picks by default in this environment."""
+    try:
+        import httptools  # noqa: F401
+        import uvloop  # noqa: F401
+    except ImportError:
+        return "its pure-Python defaults (asyncio loop, h11 parser)"
+    return "uvloop and httptools (uvicorn[standard])"
+
+
 def _body(samples: int) -> dict:
     b = copy.deepcopy(BODY)
     b["simulation"]["samples"] = samples
@@ -94,6 +150,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--also", nargs="*", default=[], help="other source trees to compare")
+    ap.add_argument(
+        "--stacks",
+        action="store_true",
+        help="also serve this tree on uvicorn's pure-Python stack (asyncio loop, h11 parser)",
+    )
     args = ap.parse_args()
     repeat = 15 if args.quick else 200
 
@@ -123,70 +184,90 @@ def main() -> None:
         scipy_times.append(time.perf_counter() - t0)
     scipy_ms = min(scipy_times[1:]) * 1e3
 
-    trees = [("this tree", ROOT)] + [(str(p), Path(p).resolve()) for p in args.also]
-    rows = {}
+    trees = [("this tree", ROOT, [])]
+    if args.stacks:  # the same tree on uvicorn's pure-Python stack
+        trees.append(("this tree, asyncio + h11", ROOT, ["--loop", "asyncio", "--http", "h11"]))
+    trees += [(str(p), Path(p).resolve(), []) for p in args.also]
+    bodies = {n: json.dumps(_body(n)).encode() for n in (301, 1001)}
+    keys = [f"{c} {k}" for c in ("stdlib", "httpx") for k in ("health", "301", "1001")]
     with tempfile.TemporaryDirectory() as tmp:
-        servers = [(name, Server(src, Path(tmp) / f"d{i}")) for i, (name, src) in enumerate(trees)]
+        servers = [
+            (name, Server(src, Path(tmp) / f"d{i}", extra))
+            for i, (name, src, extra) in enumerate(trees)
+        ]
         try:
-            clients = {name: httpx.Client(base_url=s.base, timeout=600) for name, s in servers}
+            clients = {
+                name: {"stdlib": StdlibClient(s.port), "httpx": HttpxClient(s.base)}
+                for name, s in servers
+            }
             sizes: dict[str, dict[int, int]] = {}
-            for name, c in clients.items():  # warm up (the servers' numba caches)
+            for name, pair in clients.items():  # warm up (the servers' numba caches)
                 for n in (301, 1001):
-                    r = c.post(URL, json=_body(n))
-                    assert r.status_code == 200, r.text
-                    sizes.setdefault(name, {})[n] = len(r.content)
+                    for c in pair.values():
+                        sizes.setdefault(name, {})[n] = c.post(URL, bodies[n])
             res: dict[str, dict[str, list[float]]] = {
-                name: {"health": [], "301": [], "1001": []} for name in clients
+                name: {k: [] for k in keys} for name in clients
             }
             core_times: dict[int, list[float]] = {301: [], 1001: []}
-            for _ in range(repeat):  # alternate the trees and the core: paired, same load
+            for _ in range(repeat):  # alternate the trees, clients and the core: paired
                 for n in (301, 1001):
                     t0 = time.perf_counter()
                     simulate(system, ctl, t_end=300.0, samples=n)
                     core_times[n].append(time.perf_counter() - t0)
-                for name, c in clients.items():
-                    for key, call in (
-                        ("health", lambda c=c: c.get("/api/v1/health")),
-                        ("301", lambda c=c: c.post(URL, json=_body(301))),
-                        ("1001", lambda c=c: c.post(URL, json=_body(1001))),
-                    ):
-                        t0 = time.perf_counter()
-                        r = call()
-                        res[name][key].append(time.perf_counter() - t0)
-                        assert r.status_code == 200
-            for name in clients:
-                rows[name] = {k: statistics.median(v) * 1e3 for k, v in res[name].items()}
+                for name, pair in clients.items():
+                    for cname, c in pair.items():
+                        for key, call in (
+                            ("health", lambda c=c: c.get("/api/v1/health")),
+                            ("301", lambda c=c: c.post(URL, bodies[301])),
+                            ("1001", lambda c=c: c.post(URL, bodies[1001])),
+                        ):
+                            t0 = time.perf_counter()
+                            call()
+                            res[name][f"{cname} {key}"].append(time.perf_counter() - t0)
+            rows = {
+                name: {k: statistics.median(v) * 1e3 for k, v in r.items()}
+                for name, r in res.items()
+            }
             core = {n: statistics.median(v) * 1e3 for n, v in core_times.items()}
-            for c in clients.values():
-                c.close()
+            for pair in clients.values():
+                for c in pair.values():
+                    c.close()
         finally:
             for _, s in servers:
                 s.close()
 
     print(
         f"machine: {machine()} (shared with other sessions; medians of {repeat} requests, "
-        "the trees alternating)"
+        "the servers and clients alternating)"
     )
+    print(f"server: uvicorn with {_stack()} unless the column says otherwise")
     print("case: Fig. 10, droop 126 N m, pi/10 rad/s, paper arm model, t_end = 300 s, rtol 1e-9")
+    print(f"core alone: 301 samples {core[301]:.2f} ms, 1001 samples {core[1001]:.2f} ms")
     print()
-    print("| what | " + " | ".join(rows) + " |")
-    print("| --- |" + " --- |" * len(rows))
-    print("| `GET /health` | " + " | ".join(f"{r['health']:.2f} ms" for r in rows.values()) + " |")
-    for n in (301, 1001):
-        cells = [f"{r[str(n)]:.2f} ms ({sizes[k][n] / 1e3:.0f} kB)" for k, r in rows.items()]
-        print(f"| simulate, {n} samples | " + " | ".join(cells) + " |")
-        over = [f"{r[str(n)] - core[n]:.2f} ms" for r in rows.values()]
+    for cname, what in (
+        ("stdlib", "`http.client` (standard library), keep-alive"),
+        ("httpx", "`httpx.Client`, keep-alive"),
+    ):
+        print(f"client: {what}")
+        print()
+        print("| what | " + " | ".join(rows) + " |")
+        print("| --- |" + " --- |" * len(rows))
+        cells = [f"{r[cname + ' health']:.2f} ms" for r in rows.values()]
+        print("| `GET /health` | " + " | ".join(cells) + " |")
+        for n in (301, 1001):
+            cells = [
+                f"{r[f'{cname} {n}']:.2f} ms ({sizes[k][n] / 1e3:.0f} kB)" for k, r in rows.items()
+            ]
+            print(f"| simulate, {n} samples | " + " | ".join(cells) + " |")
+            over = [f"{r[f'{cname} {n}'] - core[n]:.2f} ms" for r in rows.values()]
+            print(f"| HTTP overhead, {n} samples (request - core) | " + " | ".join(over) + " |")
+        ratio = [f"{scipy_ms / r[cname + ' 301']:.1f}x" for r in rows.values()]
         print(
-            f"| HTTP overhead, {n} samples (request - core {core[n]:.2f} ms) | "
-            + " | ".join(over)
+            f"| scipy `solve_ivp` RK45 ({scipy_ms:.0f} ms) / 301-sample request | "
+            + " | ".join(ratio)
             + " |"
         )
-    ratio = [f"{scipy_ms / r['301']:.1f}x" for r in rows.values()]
-    print(
-        f"| scipy `solve_ivp` RK45 ({scipy_ms:.0f} ms) / 301-sample request | "
-        + " | ".join(ratio)
-        + " |"
-    )
+        print()
 
 
 if __name__ == "__main__":

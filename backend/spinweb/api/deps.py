@@ -11,8 +11,12 @@ from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBea
 from spinweb.settings import Settings, get_settings
 
 
-def app_settings(request: Request) -> Settings:
-    """The settings the app was created with (``create_app(settings)``)."""
+async def app_settings(request: Request) -> Settings:
+    """The settings the app was created with (``create_app(settings)``).
+
+    The dependencies here are ``async``: FastAPI runs a plain ``def`` dependency in its thread
+    pool, a thread hop per dependency and request for work of a few attribute reads
+    (docs/benchmarks.md, "HTTP path")."""
     settings = getattr(request.app.state, "settings", None)
     return settings if settings is not None else get_settings()
 
@@ -23,7 +27,7 @@ _api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False)
 _bearer = HTTPBearer(auto_error=False)
 
 
-def require_api_key(
+async def require_api_key(
     settings: SettingsDep,
     api_key: Annotated[str | None, Security(_api_key_header)] = None,
     bearer: Annotated[HTTPAuthorizationCredentials | None, Security(_bearer)] = None,
