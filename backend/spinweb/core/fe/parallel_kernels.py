@@ -4,27 +4,29 @@
 The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes
 and copies its elements into arrays of its own at the start of a call
 (:func:`gather_elements_jit`): first those with both nodes its own, in their order, then the
-few it shares with another thread. So its hot loop (:func:`own_forces_jit`) is the serial
-kernel's cable loop over a contiguous range, with no index list and no ownership test; the
-shared elements follow in a short loop (:func:`shared_forces_jit`: each of the two threads
-adds the force to its own node only; the damping's bookkeeping and state belong to the owner
-of the element's first node). Then come the lift-off and contact of its nodes and their share
-of the rigid body's sums, and, after the hub rate is known, the update of its nodes. The node
-loops run over views of the thread's nodes numbered from 0 (numba compiles a loop from 0
-without its negative-index check; over a range ``n_lo..n_hi`` they cost 1.4x).
+few it shares with another thread. Its own elements go through the serial kernel's cable loop
+(:func:`~spinweb.core.fe.kernels.cable_forces_jit` on those arrays: no index list, no
+ownership test); the shared ones follow in a short loop (:func:`shared_forces_jit`: each of
+the two threads adds the force to its own node only; the damping's bookkeeping and state
+belong to the owner of the element's first node). The lift-off, contact and friction of its
+nodes with their share of the rigid body's sums, and, once the hub rate is known, the update
+of its nodes are the serial kernel's own loops too (``contact_sums*_jit``,
+``update_nodes*_jit``, in IEEE order or fast-math as the serial kernel picks them), run on
+views of the thread's nodes numbered from 0 (numba compiles a loop from 0 without its
+negative-index check).
 
 Two barriers per step (:mod:`spinweb.core.fe.atomics`): after the sums (every thread then adds
 the parts in the same order and solves the hub's rate itself, so every thread has the same
 rate to the bit), and after the update, split: a thread arrives when its nodes are updated,
 computes its own elements of the next step (they read its own nodes only) and waits only
-before the shared ones, which read the neighbours' nodes. A step where nodes join the rigid
-body takes the merge's sum in the contact loop when they joined at the last update (every
-thread knows that alike), or, when they join in this step's contact pass, in a pass of its own
-(:func:`merge_sum_jit`) behind a third barrier (the serial kernel computes the sum only in
-those steps). Each thread books the energy of its nodes and elements; the driver adds the
-threads' parts. So the arithmetic of a step is the serial kernel's but for the order of the
-sums over nodes and elements: the two agree to rounding, step by step, and on one thread they
-are the same to the bit.
+before the shared ones, which read the neighbours' nodes. In a step where nodes join the rigid
+body, each thread sums the merge's terms over its nodes (:func:`merge_sum_jit`; the serial
+kernel computes the sum only in those steps) before the first barrier when they joined at the
+last update (every thread knows that alike), or after it, behind a third barrier, when they
+join in this step's contact pass. Each thread books the energy of its nodes and elements; the
+driver adds the threads' parts. So the arithmetic of a step is the serial kernel's but for the
+order of the sums over nodes and elements: the two agree to rounding, step by step, and on one
+thread they are the same to the bit.
 
 Undamped runs (``beta = 0``) keep the serial kernel (the slack/taut switch correction of the
 undamped path couples the two nodes of a switching element within a step).
@@ -33,6 +35,8 @@ undamped path couples the two nodes of a switching element within a step).
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from .._numba import njit
 from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
@@ -65,8 +69,12 @@ from .kernels import (
     H_TORQUE,
     H_WORK,
     H_WORK_ABS,
-    LIFT_OFF_NOISE,
     MERGE_TOL,
+    cable_forces_jit,
+    contact_sums_damped_jit,
+    contact_sums_jit,
+    update_nodes_damped_jit,
+    update_nodes_jit,
 )
 
 # rows of the threads' exchange array ``red`` (T, R_SIZE): one row per thread, 128 bytes apart
@@ -110,61 +118,19 @@ def gather_elements_jit(elem, l0, kel, ez, use_ez, fdprev, elist, n, pe, pl0, pk
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
-def own_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, n, diss):
-    """:func:`~spinweb.core.fe.kernels.cable_forces_jit`'s loop over a thread's first ``n``
-    elements (both nodes its own), in its own arrays (:func:`gather_elements_jit`): ``diss``
-    plus their damping's dissipation sum (the caller books ``dt / 2`` of it)."""
+def shared_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, side, k0, k1):
+    """:func:`~spinweb.core.fe.kernels.cable_forces_jit`'s loop over the elements ``k0`` to
+    ``k1`` of a thread's own arrays (:func:`gather_elements_jit`), those it shares with another
+    thread: each adds the force only to the node ``side`` marks as the thread's; the damping's
+    state and dissipation belong to the owner of node ``a``. Returns the dissipation sum of
+    the thread's (the caller books ``dt / 2`` of it)."""
     damped = beta > 0.0
-    for k in range(n):
-        a = pe[k, 0]
-        b = pe[k, 1]
-        dx = x[b, 0] - x[a, 0]
-        dy = x[b, 1] - x[a, 1]
-        dz = x[b, 2] - x[a, 2]
-        if use_ez:
-            dz += pez[k]
-        l2 = dx * dx + dy * dy + dz * dz
-        L0 = pl0[k]
-        if l2 > L0 * L0:
-            f, il = elastic_force_jit(l2, L0, pkel[k])
-            if damped:
-                ux = v[b, 0] - v[a, 0]
-                uy = v[b, 1] - v[a, 1]
-                uz = v[b, 2] - v[a, 2]
-                f, fd, diss = damped_force_jit(
-                    f, il, dx, dy, dz, ux, uy, uz, beta * pkel[k], pfd[k], dt, diss
-                )
-                pfd[k] = fd
-            fx = f * dx
-            fy = f * dy
-            fz = f * dz
-            force[a, 0] += fx
-            force[a, 1] += fy
-            force[a, 2] += fz
-            force[b, 0] -= fx
-            force[b, 1] -= fy
-            force[b, 2] -= fz
-        elif damped:
-            p = pfd[k]
-            if p != 0.0:  # went slack: last step's damping force still pairs with v^{n-1/2}
-                ux = v[b, 0] - v[a, 0]
-                uy = v[b, 1] - v[a, 1]
-                uz = v[b, 2] - v[a, 2]
-                diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
-                pfd[k] = 0.0
-    return diss
-
-
-@njit(nogil=True, cache=True, fastmath=FAST)
-def shared_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, side, k0, k1, diss):
-    """:func:`own_forces_jit` over the elements ``k0`` to ``k1`` that the thread shares with
-    another: each adds the force only to the node ``side`` marks as the thread's; the
-    damping's state and dissipation belong to the owner of node ``a``."""
-    damped = beta > 0.0
+    diss = 0.0
+    ends = pe.view(np.uint32)  # node indices as unsigned: no negative-index wraparound
     for k in range(k0, k1):
         sd = side[k]
-        a = pe[k, 0]
-        b = pe[k, 1]
+        a = ends[k, 0]
+        b = ends[k, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
@@ -306,13 +272,18 @@ def advance_part_jit(
     nfl = flag[n_lo:n_hi]
     nf = force[n_lo:n_hi]
     nfr = fric[n_lo:n_hi]
+    # the thread's own elements (both nodes its own): the serial kernel's cable loop on them
+    in_pe = my_pe[:my_inner]
+    in_l0 = my_l0[:my_inner]
+    in_kel = my_kel[:my_inner]
+    in_ez = my_ez[:my_inner]
+    in_fd = my_fd[:my_inner]
     theta = hub[H_THETA]
     om = hub[H_OMEGA]
     J = hub[H_J]
     prescribed = prescribes_rate_jit(ctrl)
     omega_0 = hub[H_OMEGA0]
     arm_length = hub[H_ARM_LENGTH]
-    rh2 = r_h * r_h
     work = hub[H_WORK]
     work_abs = hub[H_WORK_ABS]
     torque = hub[H_TORQUE]
@@ -341,9 +312,10 @@ def advance_part_jit(
     for step in range(nsteps):
         t = t0 + step * dt
         # 1. cable forces on the thread's nodes: first its own elements (its own nodes only,
-        # so they need not wait for the others' update), then those it shares
-        diss = own_forces_jit(
-            x, v, my_pe, my_l0, my_kel, my_ez, use_ez, beta, force, my_fd, dt, my_inner, 0.0
+        # so they need not wait for the others' update: the serial kernel's loop on its
+        # arrays), then those it shares
+        d_damp += cable_forces_jit(
+            x, v, in_pe, in_l0, in_kel, in_ez, use_ez, beta, force, in_fd, dt
         )
         if arrived:  # the others' nodes are updated
             rnd = barrier_wait_jit(ctl, nthreads, rnd)
@@ -367,84 +339,24 @@ def advance_part_jit(
                 my_side,
                 my_inner,
                 my_ne,
-                diss,
             )
-        d_damp += 0.5 * dt * diss
-        # 2. lift-off and the thread's share of the rigid body's sums
-        I_att = 0.0
-        L_att = 0.0
-        tau = 0.0
-        I_free = 0.0
-        L_free = 0.0
-        join_now = False
+            d_damp += 0.5 * dt * diss
+        # 2. lift-off and the thread's share of the rigid body's sums (the serial kernel's
+        # loop on the views of the thread's nodes)
+        merge_now = joining  # nodes joined at the last update: every thread knows it alike
+        if damp_free:
+            sums = contact_sums_damped_jit(
+                nx, nv, nm, nfl, nf, nfr, dt, hold, om, omp, J, I_prev, mu, True, d_cap, d_fric
+            )
+        else:
+            sums = contact_sums_jit(
+                nx, nv, nm, nfl, nf, nfr, dt, hold, om, omp, J, I_prev, mu, False, d_cap, d_fric
+            )
+        I_att, L_att, tau, I_free, L_free, released, d_cap, d_fric, join_now = sums
+        releases += released
         om2 = om * om
-        # nodes that joined at the last update merge now: merge_loss_jit's sum over the
-        # members, here in the loop (every thread knows it alike: no barrier of its own)
-        merge_now = joining
-        B = 0.0
-        om_chord = math.sin(om * dt) / dt
-        tol = MERGE_TOL * abs(om_chord)
-        for i in range(nn):
-            fl = nfl[i]
-            xi = nx[i, 0]
-            yi = nx[i, 1]
-            if fl == 1:
-                r = math.sqrt(xi * xi + yi * yi)
-                fr = (nf[i, 0] * xi + nf[i, 1] * yi) / r
-                if fr > (hold - 1.0) * nm[i] * om2 * r + LIFT_OFF_NOISE:
-                    nfl[i] = 0
-                    releases += 1.0
-                    fl = 0
-            elif fl >= 3:
-                r = math.sqrt(xi * xi + yi * yi)
-                mi = nm[i]
-                fr = (nf[i, 0] * xi + nf[i, 1] * yi) / r
-                if fl == 3:
-                    wn = (xi * nv[i, 1] - yi * nv[i, 0]) / (r * r)
-                else:
-                    wn = om
-                normal = -fr - mi * wn * wn * r
-                if normal < -LIFT_OFF_NOISE:
-                    nfl[i] = 0
-                    releases += 1.0
-                    fl = 0
-                elif fl == 3:
-                    normal = max(normal, 0.0)
-                    ft = (xi * nf[i, 1] - yi * nf[i, 0]) / r
-                    st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
-                    sz = nv[i, 2] + dt * nf[i, 2] / mi
-                    sn = math.sqrt(st * st + sz * sz)
-                    if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
-                        nfl[i] = 4
-                        fl = 4
-                        d_cap += 0.5 * mi * nv[i, 2] * nv[i, 2]
-                        join_now = True
-                    else:
-                        gn = mu * normal
-                        gt = -gn * st / sn
-                        nf[i, 0] -= gt * yi / r
-                        nf[i, 1] += gt * xi / r
-                        nf[i, 2] -= gn * sz / sn
-                        tau -= r * gt
-                        gz = -gn * sz / sn
-                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * nv[i, 2])
-                        nfr[i, 0] = gt
-                        nfr[i, 1] = gz
-                        continue
-            if fl == 0:
-                if damp_free:
-                    I_free += nm[i] * (xi * xi + yi * yi)
-                    L_free += nm[i] * (xi * nv[i, 1] - yi * nv[i, 0])
-                continue
-            I_att += nm[i] * (xi * xi + yi * yi)
-            L_att += nm[i] * (xi * nv[i, 1] - yi * nv[i, 0])
-            tau += xi * nf[i, 1] - yi * nf[i, 0]
-            if merge_now and fl != 2:  # (tied nodes left out, as sliding ones are above)
-                r2 = xi * xi + yi * yi
-                d = xi * nv[i, 1] - yi * nv[i, 0] - r2 * om_chord
-                if abs(d) > tol * r2:
-                    B += nm[i] * d * d / r2
-        row[R_MERGE] = B
+        # merge_loss_jit's sum over the thread's members, before the barrier when known now
+        row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt) if merge_now else 0.0
         row[R_I_ATT] = I_att
         row[R_L_ATT] = L_att
         row[R_TAU] = tau
@@ -474,6 +386,7 @@ def advance_part_jit(
                 for u in range(nthreads):
                     B += red[u, R_MERGE]
                 if B > 0.0:
+                    om_chord = math.sin(om * dt) / dt
                     dL = L_att - I_att * om_chord
                     d_cap += 0.5 * (B - dL * dL / (J + I_att))
             joining = False
@@ -506,7 +419,7 @@ def advance_part_jit(
         if not math.isfinite(w):
             om = w
             break
-        # 4. update of the thread's nodes
+        # 4. update of the thread's nodes (the serial kernel's loop on their views)
         dth = w * dt
         c = math.cos(dth)
         s = math.sin(dth)
@@ -518,105 +431,18 @@ def advance_part_jit(
                 nvp[i, 1] = nv[i, 1]
                 nvp[i, 2] = nv[i, 2]
         d_fric += pending_f
-        pending_f = 0.0
-        s_old = 0.0
-        s_new = 0.0
-        join_next = False
-        for i in range(nn):
-            if nfl[i] == 0:
-                im = dt * nim[i]
-                if damp_free:
-                    rx = nv[i, 0] + om_free * nx[i, 1]
-                    ry = nv[i, 1] - om_free * nx[i, 0]
-                    rz = nv[i, 2]
-                    mi = nm[i]
-                    s_old += mi * (rx * nv[i, 0] + ry * nv[i, 1] + rz * nv[i, 2])
-                    nv[i, 0] += nf[i, 0] * im - cd * rx
-                    nv[i, 1] += nf[i, 1] * im - cd * ry
-                    nv[i, 2] += nf[i, 2] * im - cd * rz
-                    s_new += mi * (rx * nv[i, 0] + ry * nv[i, 1] + rz * nv[i, 2])
-                else:
-                    nv[i, 0] += nf[i, 0] * im
-                    nv[i, 1] += nf[i, 1] * im
-                    nv[i, 2] += nf[i, 2] * im
-                nx[i, 0] += dt * nv[i, 0]
-                nx[i, 1] += dt * nv[i, 1]
-                nx[i, 2] += dt * nv[i, 2]
-                r2 = nx[i, 0] * nx[i, 0] + nx[i, 1] * nx[i, 1]
-                if r2 < rh2:
-                    lz = nx[i, 0] * nv[i, 1] - nx[i, 1] * nv[i, 0]
-                    r = math.sqrt(r2)
-                    mi = nm[i]
-                    loss = nv[i, 0] * nv[i, 0] + nv[i, 1] * nv[i, 1] - lz * lz / rh2
-                    if r > 0.0:
-                        sc = r_h / r
-                        nx[i, 0] *= sc
-                        nx[i, 1] *= sc
-                    else:
-                        nx[i, 0] = r_h
-                    wn = lz / rh2
-                    nv[i, 0] = -wn * nx[i, 1]
-                    nv[i, 1] = wn * nx[i, 0]
-                    if friction:
-                        nfl[i] = 3
-                        d_cap += 0.5 * mi * loss
-                    else:
-                        d_cap += 0.5 * mi * (loss + nv[i, 2] * nv[i, 2])
-                        join_next = True
-                        nv[i, 2] = 0.0
-                        nfl[i] = 1
-                    captures += 1.0
-            elif nfl[i] == 3:
-                xo = nx[i, 0]
-                yo = nx[i, 1]
-                r2 = xo * xo + yo * yo
-                lz0 = xo * nv[i, 1] - yo * nv[i, 0]
-                vz0 = nv[i, 2]
-                lz = lz0 + dt * nim[i] * (xo * nf[i, 1] - yo * nf[i, 0])
-                sa = min(max(lz * dt / r2, -1.0), 1.0)
-                ca = math.sqrt(1.0 - sa * sa)
-                xn = ca * xo - sa * yo
-                yn = sa * xo + ca * yo
-                nv[i, 0] = (xn - xo) / dt
-                nv[i, 1] = (yn - yo) / dt
-                nv[i, 2] += dt * nim[i] * nf[i, 2]
-                nx[i, 0] = xn
-                nx[i, 1] = yn
-                nx[i, 2] += dt * nv[i, 2]
-                if nfr[i, 0] != 0.0 or nfr[i, 1] != 0.0:
-                    rs = math.sqrt(r2)
-                    pending_f -= 0.5 * dt * (nfr[i, 0] * (lz / rs - rs * w) + nfr[i, 1] * nv[i, 2])
-                    nfr[i, 0] = 0.0
-                    nfr[i, 1] = 0.0
-                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * nv[i, 2] < 0.0:
-                    nfl[i] = 4
-                    d_cap += 0.5 * nm[i] * nv[i, 2] * nv[i, 2]
-                    join_next = True
-            else:
-                if nfl[i] == 4:
-                    xo = nx[i, 0]
-                    yo = nx[i, 1]
-                    r = math.sqrt(xo * xo + yo * yo)
-                    mi = nm[i]
-                    fr = (nf[i, 0] * xo + nf[i, 1] * yo) / r
-                    ft = (xo * nf[i, 1] - yo * nf[i, 0]) / r
-                    need_t = mi * r * alpha_body - ft
-                    need_z = -nf[i, 2]
-                    normal = max(-fr - mi * om2 * r, 0.0)
-                    if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
-                        nfl[i] = 3
-                xo = nx[i, 0]
-                yo = nx[i, 1]
-                xn = c * xo - s * yo
-                yn = s * xo + c * yo
-                nv[i, 0] = (xn - xo) / dt
-                nv[i, 1] = (yn - yo) / dt
-                nv[i, 2] = 0.0
-                nx[i, 0] = xn
-                nx[i, 1] = yn
-            nf[i, 0] = 0.0
-            nf[i, 1] = 0.0
-            nf[i, 2] = 0.0
+        if damp_free:
+            upd = update_nodes_damped_jit(
+                nx, nv, nm, nim, nfl, nf, nfr, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+                om2, alpha_body, d_cap,
+            )  # fmt: skip
+        else:
+            upd = update_nodes_jit(
+                nx, nv, nm, nim, nfl, nf, nfr, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+                om2, alpha_body, d_cap,
+            )  # fmt: skip
+        s_old, s_new, d_cap, caught, join_next, pending_f = upd
+        captures += caught
         if damp_free:
             d_mass += 0.5 * cmass * dt * (s_old + pending)
             pending = s_new
