@@ -1,18 +1,32 @@
 """The FE step on several threads: :func:`advance_part_jit`, one thread's share of
 :func:`spinweb.core.fe.kernels.advance_jit` (docs/fe.md, "Threads").
 
-The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes:
-it computes the forces of every element with a node in its part (an element across two parts
-is computed by both threads, each adding the force to its own node only; the damping's
-bookkeeping and state ``fdprev`` belong to the owner of the element's first node), then the
-lift-off and contact of its nodes and their share of the rigid body's sums, and, after the hub
-rate is known, the update of its nodes. Two spin barriers per step
-(:func:`spinweb.core.fe.atomics.barrier_jit`) separate the phases: after the sums (every
-thread then adds the parts in the same order and solves the hub's rate itself, so every thread
-has the same rate to the bit), and after the update (the next step's forces read the
-neighbours' positions). Each thread books the energy of its nodes and elements; the driver
-adds the threads' parts. So the arithmetic of a step is the serial kernel's but for the order
-of the sums over nodes and elements: the two agree to rounding, step by step.
+The nodes are split into ``T`` contiguous ranges, one per thread. Thread ``t`` owns its nodes
+and copies its elements into arrays of its own at the start of a call
+(:func:`gather_elements_jit`): first those with both nodes its own, in their order, then the
+few it shares with another thread. Its own elements go through the serial kernel's cable loop
+(:func:`~spinweb.core.fe.kernels.cable_forces_jit` on those arrays: no index list, no
+ownership test); the shared ones follow in a short loop (:func:`shared_forces_jit`: each of
+the two threads adds the force to its own node only; the damping's bookkeeping and state
+belong to the owner of the element's first node). The lift-off, contact and friction of its
+nodes with their share of the rigid body's sums, and, once the hub rate is known, the update
+of its nodes are the serial kernel's own loops too (``contact_sums*_jit``,
+``update_nodes*_jit``, in IEEE order or fast-math as the serial kernel picks them), run on
+views of the thread's nodes numbered from 0 (numba compiles a loop from 0 without its
+negative-index check).
+
+Two barriers per step (:mod:`spinweb.core.fe.atomics`): after the sums (every thread then adds
+the parts in the same order and solves the hub's rate itself, so every thread has the same
+rate to the bit), and after the update, split: a thread arrives when its nodes are updated,
+computes its own elements of the next step (they read its own nodes only) and waits only
+before the shared ones, which read the neighbours' nodes. In a step where nodes join the rigid
+body, each thread sums the merge's terms over its nodes (:func:`merge_sum_jit`; the serial
+kernel computes the sum only in those steps) before the first barrier when they joined at the
+last update (every thread knows that alike), or after it, behind a third barrier, when they
+join in this step's contact pass. Each thread books the energy of its nodes and elements; the
+driver adds the threads' parts. So the arithmetic of a step is the serial kernel's but for the
+order of the sums over nodes and elements: the two agree to rounding, step by step, and on one
+thread they are the same to the bit.
 
 Undamped runs (``beta = 0``) keep the serial kernel (the slack/taut switch correction of the
 undamped path couples the two nodes of a switching element within a step).
@@ -22,9 +36,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._numba import njit
 from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
-from .atomics import barrier_jit
+from .atomics import barrier_arrive_jit, barrier_jit, barrier_wait_jit
 from .element_kernels import (
     FAST,
     damped_force_jit,
@@ -53,8 +69,12 @@ from .kernels import (
     H_TORQUE,
     H_WORK,
     H_WORK_ABS,
-    LIFT_OFF_NOISE,
     MERGE_TOL,
+    cable_forces_jit,
+    contact_sums_damped_jit,
+    contact_sums_jit,
+    update_nodes_damped_jit,
+    update_nodes_jit,
 )
 
 # rows of the threads' exchange array ``red`` (T, R_SIZE): one row per thread, 128 bytes apart
@@ -82,80 +102,56 @@ SIDE_A = 1
 SIDE_B = 2
 
 
+@njit(nogil=True, cache=True)
+def gather_elements_jit(elem, l0, kel, ez, use_ez, fdprev, elist, n, pe, pl0, pkel, pez, pfd):
+    """Copy the ``n`` elements ``elist`` (their nodes, rest lengths, stiffnesses, offsets and
+    damping states) into a thread's own contiguous arrays, in that order."""
+    for k in range(n):
+        e = elist[k]
+        pe[k, 0] = elem[e, 0]
+        pe[k, 1] = elem[e, 1]
+        pl0[k] = l0[e]
+        pkel[k] = kel[e]
+        if use_ez:
+            pez[k] = ez[e]
+        pfd[k] = fdprev[e]
+
+
 @njit(nogil=True, cache=True, fastmath=FAST)
-def part_forces_jit(
-    x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt, elist, side, n_inner, n
-):
-    """:func:`~spinweb.core.fe.kernels.cable_forces_jit` over the ``n`` elements ``elist``:
-    the first ``n_inner`` with both nodes the thread's (the serial loop), the others adding
-    the force only to the node ``side`` marks as the thread's, the damping's energy and
-    ``fdprev`` only where the thread owns the first node. Returns that energy [J]."""
+def shared_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, side, k0, k1):
+    """:func:`~spinweb.core.fe.kernels.cable_forces_jit`'s loop over the elements ``k0`` to
+    ``k1`` of a thread's own arrays (:func:`gather_elements_jit`), those it shares with another
+    thread: each adds the force only to the node ``side`` marks as the thread's; the damping's
+    state and dissipation belong to the owner of node ``a``. Returns the dissipation sum of
+    the thread's (the caller books ``dt / 2`` of it)."""
     damped = beta > 0.0
     diss = 0.0
-    for k in range(n_inner):
-        e = elist[k]
-        a = elem[e, 0]
-        b = elem[e, 1]
-        dx = x[b, 0] - x[a, 0]
-        dy = x[b, 1] - x[a, 1]
-        dz = x[b, 2] - x[a, 2]
-        if use_ez:
-            dz += ez[e]
-        l2 = dx * dx + dy * dy + dz * dz
-        L0 = l0[e]
-        if l2 > L0 * L0:
-            f, il = elastic_force_jit(l2, L0, kel[e])
-            if damped:
-                ux = v[b, 0] - v[a, 0]
-                uy = v[b, 1] - v[a, 1]
-                uz = v[b, 2] - v[a, 2]
-                f, fd, diss = damped_force_jit(
-                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], fdprev[e], dt, diss
-                )
-                fdprev[e] = fd
-            fx = f * dx
-            fy = f * dy
-            fz = f * dz
-            force[a, 0] += fx
-            force[a, 1] += fy
-            force[a, 2] += fz
-            force[b, 0] -= fx
-            force[b, 1] -= fy
-            force[b, 2] -= fz
-        elif damped:
-            p = fdprev[e]
-            if p != 0.0:
-                ux = v[b, 0] - v[a, 0]
-                uy = v[b, 1] - v[a, 1]
-                uz = v[b, 2] - v[a, 2]
-                diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
-                fdprev[e] = 0.0
-    for k in range(n_inner, n):
-        e = elist[k]
+    ends = pe.view(np.uint32)  # node indices as unsigned: no negative-index wraparound
+    for k in range(k0, k1):
         sd = side[k]
-        a = elem[e, 0]
-        b = elem[e, 1]
+        a = ends[k, 0]
+        b = ends[k, 1]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
         if use_ez:
-            dz += ez[e]
+            dz += pez[k]
         l2 = dx * dx + dy * dy + dz * dz
-        L0 = l0[e]
+        L0 = pl0[k]
         own_a = (sd & SIDE_A) != 0
         if l2 > L0 * L0:
-            f, il = elastic_force_jit(l2, L0, kel[e])
+            f, il = elastic_force_jit(l2, L0, pkel[k])
             if damped:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
-                p = fdprev[e] if own_a else 0.0
+                p = pfd[k] if own_a else 0.0
                 f, fd, d_own = damped_force_jit(
-                    f, il, dx, dy, dz, ux, uy, uz, beta * kel[e], p, dt, diss
+                    f, il, dx, dy, dz, ux, uy, uz, beta * pkel[k], p, dt, diss
                 )
-                if own_a:  # the damping's state and energy belong to node a's owner
+                if own_a:
                     diss = d_own
-                    fdprev[e] = fd
+                    pfd[k] = fd
             fx = f * dx
             fy = f * dy
             fz = f * dz
@@ -168,14 +164,32 @@ def part_forces_jit(
                 force[b, 1] -= fy
                 force[b, 2] -= fz
         elif damped and own_a:
-            p = fdprev[e]
-            if p != 0.0:  # went slack: last step's damping force still pairs with v^{n-1/2}
+            p = pfd[k]
+            if p != 0.0:
                 ux = v[b, 0] - v[a, 0]
                 uy = v[b, 1] - v[a, 1]
                 uz = v[b, 2] - v[a, 2]
                 diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
-                fdprev[e] = 0.0
-    return 0.5 * dt * diss
+                pfd[k] = 0.0
+    return diss
+
+
+@njit(nogil=True, cache=True)
+def merge_sum_jit(x, v, mass, flag, n, om, dt):
+    """:func:`~spinweb.core.fe.kernels.merge_loss_jit`'s sum ``B = sum m d^2 / r^2`` [kg m^2/s^2]
+    over the first ``n`` nodes (the same arithmetic)."""
+    om_chord = math.sin(om * dt) / dt
+    tol = MERGE_TOL * abs(om_chord)
+    B = 0.0
+    for i in range(n):
+        fl = flag[i]
+        if fl == 0 or fl == 2 or fl == 3:
+            continue
+        r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+        d = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0] - r2 * om_chord
+        if abs(d) > tol * r2:
+            B += mass[i] * d * d / r2
+    return B
 
 
 @njit(nogil=True, cache=True)
@@ -190,6 +204,11 @@ def advance_part_jit(
     elist,
     side,
     n_elem,
+    pe,
+    pl0,
+    pkel,
+    pez,
+    pfd,
     x,
     v,
     vprev,
@@ -216,29 +235,55 @@ def advance_part_jit(
     fric,
 ):
     """Thread ``tid`` of ``nthreads``'s share of ``nsteps`` steps of
-    :func:`~spinweb.core.fe.kernels.advance_jit` (same arguments after ``n_elem``).
+    :func:`~spinweb.core.fe.kernels.advance_jit` (same arguments after ``pfd``).
 
     ``ctl`` (``atomics.B_SIZE``, int64 zeros) is the threads' barrier, ``red`` (T, R_SIZE)
     their exchange rows; ``node_range[tid]`` is the range of the thread's nodes,
     ``elist[tid, :n_elem[tid]]`` its elements, the first ``n_inner[tid]`` with both nodes its
-    own, with ``side[tid, k]`` the ``SIDE_*`` bits of the nodes it owns. Thread 0 writes the
-    hub's state at the end; each thread writes its energy terms and counts to ``acc[tid]``
-    (the ``A_*`` entries), which the caller adds to ``hub`` (thread 0 starts from the hub's
-    own sums). Returns the number of steps done.
+    own, with ``side[tid, k]`` the ``SIDE_*`` bits of the nodes it owns. ``pe`` (T, W, 2),
+    ``pl0``, ``pkel``, ``pez``, ``pfd`` (T, W) are the threads' own copies of their elements'
+    arrays (scratch: filled here, the damping states written back to ``fdprev`` at the end).
+    Thread 0 writes the hub's state at the end; each thread writes its energy terms and counts
+    to ``acc[tid]`` (the ``A_*`` entries), which the caller adds to ``hub`` (thread 0 starts
+    from the hub's own sums). Returns the number of steps done.
     """
     n_lo = node_range[tid, 0]
     n_hi = node_range[tid, 1]
     my_inner = n_inner[tid]
+    my_ne = n_elem[tid]
     my_elem = elist[tid]
     my_side = side[tid]
-    my_ne = n_elem[tid]
+    my_pe = pe[tid]
+    my_l0 = pl0[tid]
+    my_kel = pkel[tid]
+    my_ez = pez[tid]
+    my_fd = pfd[tid]
+    gather_elements_jit(
+        elem, l0, kel, ez, use_ez, fdprev, my_elem, my_ne, my_pe, my_l0, my_kel, my_ez, my_fd
+    )
+    # the thread's nodes as views numbered from 0: the loops over them index from 0, which
+    # numba compiles without its negative-index check (1.4x faster than a range n_lo..n_hi)
+    nn = n_hi - n_lo
+    nx = x[n_lo:n_hi]
+    nv = v[n_lo:n_hi]
+    nvp = vprev[n_lo:n_hi]
+    nm = mass[n_lo:n_hi]
+    nim = inv_mass[n_lo:n_hi]
+    nfl = flag[n_lo:n_hi]
+    nf = force[n_lo:n_hi]
+    nfr = fric[n_lo:n_hi]
+    # the thread's own elements (both nodes its own): the serial kernel's cable loop on them
+    in_pe = my_pe[:my_inner]
+    in_l0 = my_l0[:my_inner]
+    in_kel = my_kel[:my_inner]
+    in_ez = my_ez[:my_inner]
+    in_fd = my_fd[:my_inner]
     theta = hub[H_THETA]
     om = hub[H_OMEGA]
     J = hub[H_J]
     prescribed = prescribes_rate_jit(ctrl)
     omega_0 = hub[H_OMEGA0]
     arm_length = hub[H_ARM_LENGTH]
-    rh2 = r_h * r_h
     work = hub[H_WORK]
     work_abs = hub[H_WORK_ABS]
     torque = hub[H_TORQUE]
@@ -261,106 +306,62 @@ def advance_part_jit(
     omp = hub[H_OMEGA_PREV]
     I_prev = 0.0
     rnd = 0
+    arrived = False  # at the barrier after the last update, not yet waited there
+    row = red[tid]
     done = 0
     for step in range(nsteps):
         t = t0 + step * dt
-        # 1. cable forces on the thread's nodes
-        d_damp += part_forces_jit(
-            x,
-            v,
-            elem,
-            l0,
-            kel,
-            ez,
-            use_ez,
-            beta,
-            force,
-            fdprev,
-            dt,
-            my_elem,
-            my_side,
-            my_inner,
-            my_ne,
+        # 1. cable forces on the thread's nodes: first its own elements (its own nodes only,
+        # so they need not wait for the others' update: the serial kernel's loop on its
+        # arrays), then those it shares
+        d_damp += cable_forces_jit(
+            x, v, in_pe, in_l0, in_kel, in_ez, use_ez, beta, force, in_fd, dt
         )
-        # 2. lift-off and the thread's share of the rigid body's sums
-        I_att = 0.0
-        L_att = 0.0
-        tau = 0.0
-        I_free = 0.0
-        L_free = 0.0
-        B = 0.0
-        join_now = False
+        if arrived:  # the others' nodes are updated
+            rnd = barrier_wait_jit(ctl, nthreads, rnd)
+            arrived = False
+            for u in range(nthreads):
+                if red[u, R_JOIN_NEXT] != 0.0:
+                    joining = True
+        if my_ne > my_inner:
+            diss = shared_forces_jit(
+                x,
+                v,
+                my_pe,
+                my_l0,
+                my_kel,
+                my_ez,
+                use_ez,
+                beta,
+                force,
+                my_fd,
+                dt,
+                my_side,
+                my_inner,
+                my_ne,
+            )
+            d_damp += 0.5 * dt * diss
+        # 2. lift-off and the thread's share of the rigid body's sums (the serial kernel's
+        # loop on the views of the thread's nodes)
+        merge_now = joining  # nodes joined at the last update: every thread knows it alike
+        if damp_free:
+            sums = contact_sums_damped_jit(
+                nx, nv, nm, nfl, nf, nfr, dt, hold, om, omp, J, I_prev, mu, True, d_cap, d_fric
+            )
+        else:
+            sums = contact_sums_jit(
+                nx, nv, nm, nfl, nf, nfr, dt, hold, om, omp, J, I_prev, mu, False, d_cap, d_fric
+            )
+        I_att, L_att, tau, I_free, L_free, released, d_cap, d_fric, join_now = sums
+        releases += released
         om2 = om * om
-        om_chord = math.sin(om * dt) / dt
-        tol = MERGE_TOL * abs(om_chord)
-        for i in range(n_lo, n_hi):
-            fl = flag[i]
-            xi = x[i, 0]
-            yi = x[i, 1]
-            if fl == 1:
-                r = math.sqrt(xi * xi + yi * yi)
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
-                if fr > (hold - 1.0) * mass[i] * om2 * r + LIFT_OFF_NOISE:
-                    flag[i] = 0
-                    releases += 1.0
-                    fl = 0
-            elif fl >= 3:
-                r = math.sqrt(xi * xi + yi * yi)
-                mi = mass[i]
-                fr = (force[i, 0] * xi + force[i, 1] * yi) / r
-                if fl == 3:
-                    wn = (xi * v[i, 1] - yi * v[i, 0]) / (r * r)
-                else:
-                    wn = om
-                normal = -fr - mi * wn * wn * r
-                if normal < -LIFT_OFF_NOISE:
-                    flag[i] = 0
-                    releases += 1.0
-                    fl = 0
-                elif fl == 3:
-                    normal = max(normal, 0.0)
-                    ft = (xi * force[i, 1] - yi * force[i, 0]) / r
-                    st = r * wn + dt * ft / mi - r * (2.0 * om - omp)
-                    sz = v[i, 2] + dt * force[i, 2] / mi
-                    sn = math.sqrt(st * st + sz * sz)
-                    if sn <= mu * normal * dt * (1.0 / mi + r * r / (J + I_prev)):
-                        flag[i] = 4
-                        fl = 4
-                        d_cap += 0.5 * mi * v[i, 2] * v[i, 2]
-                        join_now = True
-                    else:
-                        gn = mu * normal
-                        gt = -gn * st / sn
-                        force[i, 0] -= gt * yi / r
-                        force[i, 1] += gt * xi / r
-                        force[i, 2] -= gn * sz / sn
-                        tau -= r * gt
-                        gz = -gn * sz / sn
-                        d_fric -= 0.5 * dt * (gt * r * (wn - om) + gz * v[i, 2])
-                        fric[i, 0] = gt
-                        fric[i, 1] = gz
-                        continue
-            if fl == 0:
-                if damp_free:
-                    I_free += mass[i] * (xi * xi + yi * yi)
-                    L_free += mass[i] * (xi * v[i, 1] - yi * v[i, 0])
-                continue
-            r2i = xi * xi + yi * yi
-            lzi = xi * v[i, 1] - yi * v[i, 0]
-            I_att += mass[i] * r2i
-            L_att += mass[i] * lzi
-            tau += xi * force[i, 1] - yi * force[i, 0]
-            if fl != 2:  # merge_loss_jit's sum over the members (tied nodes left out)
-                d = lzi - r2i * om_chord
-                if abs(d) > tol * r2i:
-                    B += mass[i] * d * d / r2i
-        row = red[tid]
+        # merge_loss_jit's sum over the thread's members, before the barrier when known now
+        row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt) if merge_now else 0.0
         row[R_I_ATT] = I_att
         row[R_L_ATT] = L_att
         row[R_TAU] = tau
         row[R_I_FREE] = I_free
         row[R_L_FREE] = L_free
-        row[R_MERGE] = B
         row[R_JOIN_NOW] = 1.0 if join_now else 0.0
         rnd = barrier_jit(ctl, nthreads, rnd)
         I_att = 0.0
@@ -368,20 +369,26 @@ def advance_part_jit(
         tau = 0.0
         I_free = 0.0
         L_free = 0.0
-        B = 0.0
         for u in range(nthreads):
             I_att += red[u, R_I_ATT]
             L_att += red[u, R_L_ATT]
             tau += red[u, R_TAU]
             I_free += red[u, R_I_FREE]
             L_free += red[u, R_L_FREE]
-            B += red[u, R_MERGE]
             if red[u, R_JOIN_NOW] != 0.0:
                 joining = True
-        if joining:
-            if lead and B > 0.0:  # merge_loss_jit
-                dL = L_att - I_att * om_chord
-                d_cap += 0.5 * (B - dL * dL / (J + I_att))
+        if joining:  # (every thread alike) merge_loss_jit
+            if not merge_now:  # joined in this step's contact pass: the sum now, then meet
+                row[R_MERGE] = merge_sum_jit(nx, nv, nm, nfl, nn, om, dt)
+                rnd = barrier_jit(ctl, nthreads, rnd)
+            if lead:
+                B = 0.0
+                for u in range(nthreads):
+                    B += red[u, R_MERGE]
+                if B > 0.0:
+                    om_chord = math.sin(om * dt) / dt
+                    dL = L_att - I_att * om_chord
+                    d_cap += 0.5 * (B - dL * dL / (J + I_att))
             joining = False
         # 3. hub rate at the next half step (every thread alike: the same rate to the bit)
         rhs = J * om + L_att + dt * tau
@@ -412,129 +419,50 @@ def advance_part_jit(
         if not math.isfinite(w):
             om = w
             break
-        # 4. update of the thread's nodes
+        # 4. update of the thread's nodes (the serial kernel's loop on their views)
         dth = w * dt
         c = math.cos(dth)
         s = math.sin(dth)
         cd = cmass * dt
         om_free = L_free / I_free if I_free > 0.0 else 0.0
-        last = step == nsteps - 1
+        if step == nsteps - 1:
+            for i in range(nn):
+                nvp[i, 0] = nv[i, 0]
+                nvp[i, 1] = nv[i, 1]
+                nvp[i, 2] = nv[i, 2]
         d_fric += pending_f
-        pending_f = 0.0
-        s_old = 0.0
-        s_new = 0.0
-        join_next = False
-        for i in range(n_lo, n_hi):
-            if last:
-                vprev[i, 0] = v[i, 0]
-                vprev[i, 1] = v[i, 1]
-                vprev[i, 2] = v[i, 2]
-            if flag[i] == 0:
-                im = dt * inv_mass[i]
-                if damp_free:
-                    rx = v[i, 0] + om_free * x[i, 1]
-                    ry = v[i, 1] - om_free * x[i, 0]
-                    rz = v[i, 2]
-                    mi = mass[i]
-                    s_old += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
-                    v[i, 0] += force[i, 0] * im - cd * rx
-                    v[i, 1] += force[i, 1] * im - cd * ry
-                    v[i, 2] += force[i, 2] * im - cd * rz
-                    s_new += mi * (rx * v[i, 0] + ry * v[i, 1] + rz * v[i, 2])
-                else:
-                    v[i, 0] += force[i, 0] * im
-                    v[i, 1] += force[i, 1] * im
-                    v[i, 2] += force[i, 2] * im
-                x[i, 0] += dt * v[i, 0]
-                x[i, 1] += dt * v[i, 1]
-                x[i, 2] += dt * v[i, 2]
-                r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
-                if r2 < rh2:
-                    lz = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0]
-                    r = math.sqrt(r2)
-                    mi = mass[i]
-                    loss = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] - lz * lz / rh2
-                    if r > 0.0:
-                        sc = r_h / r
-                        x[i, 0] *= sc
-                        x[i, 1] *= sc
-                    else:
-                        x[i, 0] = r_h
-                    wn = lz / rh2
-                    v[i, 0] = -wn * x[i, 1]
-                    v[i, 1] = wn * x[i, 0]
-                    if friction:
-                        flag[i] = 3
-                        d_cap += 0.5 * mi * loss
-                    else:
-                        d_cap += 0.5 * mi * (loss + v[i, 2] * v[i, 2])
-                        join_next = True
-                        v[i, 2] = 0.0
-                        flag[i] = 1
-                    captures += 1.0
-            elif flag[i] == 3:
-                xo = x[i, 0]
-                yo = x[i, 1]
-                r2 = xo * xo + yo * yo
-                lz0 = xo * v[i, 1] - yo * v[i, 0]
-                vz0 = v[i, 2]
-                lz = lz0 + dt * inv_mass[i] * (xo * force[i, 1] - yo * force[i, 0])
-                sa = min(max(lz * dt / r2, -1.0), 1.0)
-                ca = math.sqrt(1.0 - sa * sa)
-                xn = ca * xo - sa * yo
-                yn = sa * xo + ca * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] += dt * inv_mass[i] * force[i, 2]
-                x[i, 0] = xn
-                x[i, 1] = yn
-                x[i, 2] += dt * v[i, 2]
-                if fric[i, 0] != 0.0 or fric[i, 1] != 0.0:
-                    rs = math.sqrt(r2)
-                    pending_f -= 0.5 * dt * (fric[i, 0] * (lz / rs - rs * w) + fric[i, 1] * v[i, 2])
-                    fric[i, 0] = 0.0
-                    fric[i, 1] = 0.0
-                if (lz0 / r2 - om) * (lz / r2 - w) * r2 + vz0 * v[i, 2] < 0.0:
-                    flag[i] = 4
-                    d_cap += 0.5 * mass[i] * v[i, 2] * v[i, 2]
-                    join_next = True
-            else:
-                if flag[i] == 4:
-                    xo = x[i, 0]
-                    yo = x[i, 1]
-                    r = math.sqrt(xo * xo + yo * yo)
-                    mi = mass[i]
-                    fr = (force[i, 0] * xo + force[i, 1] * yo) / r
-                    ft = (xo * force[i, 1] - yo * force[i, 0]) / r
-                    need_t = mi * r * alpha_body - ft
-                    need_z = -force[i, 2]
-                    normal = max(-fr - mi * om2 * r, 0.0)
-                    if need_t * need_t + need_z * need_z > (mu * normal) ** 2:
-                        flag[i] = 3
-                xo = x[i, 0]
-                yo = x[i, 1]
-                xn = c * xo - s * yo
-                yn = s * xo + c * yo
-                v[i, 0] = (xn - xo) / dt
-                v[i, 1] = (yn - yo) / dt
-                v[i, 2] = 0.0
-                x[i, 0] = xn
-                x[i, 1] = yn
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
-            force[i, 2] = 0.0
+        if damp_free:
+            upd = update_nodes_damped_jit(
+                nx, nv, nm, nim, nfl, nf, nfr, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+                om2, alpha_body, d_cap,
+            )  # fmt: skip
+        else:
+            upd = update_nodes_jit(
+                nx, nv, nm, nim, nfl, nf, nfr, dt, cd, om_free, r_h, friction, mu, c, s, w, om,
+                om2, alpha_body, d_cap,
+            )  # fmt: skip
+        s_old, s_new, d_cap, caught, join_next, pending_f = upd
+        captures += caught
         if damp_free:
             d_mass += 0.5 * cmass * dt * (s_old + pending)
             pending = s_new
-        red[tid, R_JOIN_NEXT] = 1.0 if join_next else 0.0
-        rnd = barrier_jit(ctl, nthreads, rnd)
-        for u in range(nthreads):
-            if red[u, R_JOIN_NEXT] != 0.0:
-                joining = True
+        row[R_JOIN_NEXT] = 1.0 if join_next else 0.0
+        # the others may start the next step's own elements before this thread is through
+        barrier_arrive_jit(ctl, nthreads)
+        arrived = True
         theta += dth
         omp = om
         om = w
         done += 1
+    if arrived:
+        rnd = barrier_wait_jit(ctl, nthreads, rnd)
+        for u in range(nthreads):
+            if red[u, R_JOIN_NEXT] != 0.0:
+                joining = True
+    # the damping states back to the caller's array, each by the thread that owns it
+    for k in range(my_ne):
+        if k < my_inner or (my_side[k] & SIDE_A) != 0:
+            fdprev[my_elem[k]] = my_fd[k]
     a = acc[tid]
     a[A_DAMP] = d_damp
     a[A_MASS] = d_mass
