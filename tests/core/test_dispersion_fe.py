@@ -49,9 +49,13 @@ DISPERSED = [
 
 
 # this small web's corners overshoot to 0.87 S/sqrt(2) at 2.8 s and dip to 0.75 before they
-# settle near 0.97: at 0.7 neither member retracts, and their end states (14 % and 11 % taut
-# at 10 s) fall on both sides of 0.12
-CRITERIA = {"deployed_fraction": 0.7, "horizon": 1.5, "taut_fraction": 0.12}
+# settle near 0.97: at 0.7 neither member retracts. The two verdicts are chosen to be robust
+# to rounding (the web's end state is chaotic: its taut share at 10 s moved from 14 % / 11 % to
+# 27 % / 17 % when the kernel's rounding changed): the member drawn with 5.6 N m peaks at
+# 2.4 N m, the one with 3.7 N m at 1.7 N m (the early spin-up, not the chaotic end), so
+# torque_limit 2 N m fails the first; the second passes it and fails taut_fraction 0.9, which
+# is judged after torque_limit (both end far below 90 % taut)
+CRITERIA = {"deployed_fraction": 0.7, "horizon": 1.5, "taut_fraction": 0.9, "torque_limit": 2.0}
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +96,9 @@ def expected_verdict(series, summary, omega_max: float) -> str | None:
     att = series["attached_nodes"][(t > t1) & (t <= end)]
     if (att - np.minimum.accumulate(att)).max() > 8 * summary["tie_ring"]:
         return "coiled_back"
-    if summary["taut_fraction_final"] < 0.12:
+    if summary["torque_peak"] > 2.0:
+        return "torque_limit"
+    if summary["taut_fraction_final"] < 0.9:
         return "taut_fraction"
     return None
 
@@ -121,9 +127,9 @@ def test_fe_members_are_the_fe_runs_of_their_requests(fe_study):
         assert m.figures["t_deployed"] == float(s["t"][hit[0]])
         assert m.failed == expected_verdict(s, summ, 2.0), m.to_dict()
         verdicts.append(m.failed)
-    # this seed gives one success and one web too slack at the end
-    assert sorted(verdicts, key=str) == [None, "taut_fraction"]
-    assert r.probability["successes"] == 1
+    # this seed: one member over the torque limit, one too slack at the end
+    assert sorted(verdicts, key=str) == ["taut_fraction", "torque_limit"]
+    assert r.probability["successes"] == 0
     assert r.units["mass_damping"] == "1/s" and r.units["taut_fraction_final"] == "1"
 
 
