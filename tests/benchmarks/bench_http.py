@@ -22,6 +22,7 @@ import http.client
 import json
 import math
 import os
+import shutil
 import socket
 import statistics
 import subprocess
@@ -130,6 +131,43 @@ class HttpxClient:
         self.client.close()
 
 
+class CurlBatch:
+    """``curl`` (libcurl, C) on one kept-alive connection: each call runs one ``curl`` process
+    that sends a warm-up ``GET /health`` (its connect is not timed) and then ``GET /health``
+    and the two posts; each transfer's ``time_total`` as curl measures it."""
+
+    def __init__(self, port: int, bodies: dict[int, bytes], tmp: Path) -> None:
+        base = f"http://127.0.0.1:{port}"
+        lines = [f'url = "{base}/api/v1/health"', 'output = "/dev/null"', 'write-out = "warm\\n"']
+        lines += ["next", f'url = "{base}/api/v1/health"', 'output = "/dev/null"']
+        lines += ['write-out = "health %{time_total}\\n"']
+        for n, body in bodies.items():
+            path = tmp / f"body{port}-{n}.json"
+            path.write_bytes(body)
+            lines += ["next", f'url = "{base}{URL}"', f'data-binary = "@{path}"']
+            lines += ['header = "Content-Type: application/json"', 'output = "/dev/null"']
+            lines += [f'write-out = "{n} %{{http_code}} %{{time_total}}\\n"']
+        self.config = tmp / f"curl{port}.cfg"
+        self.config.write_text("\n".join(lines) + "\n")
+
+    def run(self) -> dict[str, float]:
+        out = subprocess.run(
+            ["curl", "--silent", "--config", str(self.config)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.split("\n")
+        times = {}
+        for line in out:
+            parts = line.split()
+            if parts and parts[0] == "health":
+                times["health"] = float(parts[1])
+            elif len(parts) == 3:
+                assert parts[1] == "200", line
+                times[parts[0]] = float(parts[2])
+        return times
+
+
 def _stack() -> str:
     """The event loop and HTTP parser uvicorn picks by default in this environment."""
     try:
@@ -189,7 +227,9 @@ def main() -> None:
         trees.append(("this tree, asyncio + h11", ROOT, ["--loop", "asyncio", "--http", "h11"]))
     trees += [(str(p), Path(p).resolve(), []) for p in args.also]
     bodies = {n: json.dumps(_body(n)).encode() for n in (301, 1001)}
-    keys = [f"{c} {k}" for c in ("stdlib", "httpx") for k in ("health", "301", "1001")]
+    have_curl = shutil.which("curl") is not None  # the C client, where the machine has it
+    names = (("curl",) if have_curl else ()) + ("stdlib", "httpx")
+    keys = [f"{c} {k}" for c in names for k in ("health", "301", "1001")]
     with tempfile.TemporaryDirectory() as tmp:
         servers = [
             (name, Server(src, Path(tmp) / f"d{i}", extra))
@@ -200,6 +240,7 @@ def main() -> None:
                 name: {"stdlib": StdlibClient(s.port), "httpx": HttpxClient(s.base)}
                 for name, s in servers
             }
+            curls = {name: CurlBatch(s.port, bodies, Path(tmp)) for name, s in servers}
             sizes: dict[str, dict[int, int]] = {}
             for name, pair in clients.items():  # warm up (the servers' numba caches)
                 for n in (301, 1001):
@@ -215,6 +256,9 @@ def main() -> None:
                     simulate(system, ctl, t_end=300.0, samples=n)
                     core_times[n].append(time.perf_counter() - t0)
                 for name, pair in clients.items():
+                    if have_curl:
+                        for key, t in curls[name].run().items():
+                            res[name][f"curl {key}"].append(t)
                     for cname, c in pair.items():
                         for key, call in (
                             ("health", lambda c=c: c.get("/api/v1/health")),
@@ -245,6 +289,7 @@ def main() -> None:
     print(f"core alone: 301 samples {core[301]:.2f} ms, 1001 samples {core[1001]:.2f} ms")
     print()
     for cname, what in (
+        *((("curl", "`curl` (libcurl), keep-alive, its own `time_total`"),) if have_curl else ()),
         ("stdlib", "`http.client` (standard library), keep-alive"),
         ("httpx", "`httpx.Client`, keep-alive"),
     ):
