@@ -133,20 +133,34 @@ class HttpxClient:
 
 class CurlBatch:
     """``curl`` (libcurl, C) on one kept-alive connection: each call runs one ``curl`` process
-    that sends a warm-up ``GET /health`` (its connect is not timed) and then ``GET /health``
-    and the two posts; each transfer's ``time_total`` as curl measures it."""
+    that sends ``GET /health`` and the two posts once untimed (the connect, the new process's
+    first pass), then again; each timed transfer's ``time_total`` as curl measures it."""
 
     def __init__(self, port: int, bodies: dict[int, bytes], tmp: Path) -> None:
         base = f"http://127.0.0.1:{port}"
+        paths = {}
+        for n, body in bodies.items():
+            paths[n] = tmp / f"body{port}-{n}.json"
+            paths[n].write_bytes(body)
+
+        def post(n: int, out: str) -> list[str]:
+            return [
+                "next",
+                f'url = "{base}{URL}"',
+                f'data-binary = "@{paths[n]}"',
+                'header = "Content-Type: application/json"',
+                'output = "/dev/null"',
+                f'write-out = "{out}\\n"',
+            ]
+
+        # not timed: the connect, and one of each request (the new process's first pass)
         lines = [f'url = "{base}/api/v1/health"', 'output = "/dev/null"', 'write-out = "warm\\n"']
+        for n in bodies:
+            lines += post(n, "warm")
         lines += ["next", f'url = "{base}/api/v1/health"', 'output = "/dev/null"']
         lines += ['write-out = "health %{time_total}\\n"']
-        for n, body in bodies.items():
-            path = tmp / f"body{port}-{n}.json"
-            path.write_bytes(body)
-            lines += ["next", f'url = "{base}{URL}"', f'data-binary = "@{path}"']
-            lines += ['header = "Content-Type: application/json"', 'output = "/dev/null"']
-            lines += [f'write-out = "{n} %{{http_code}} %{{time_total}}\\n"']
+        for n in bodies:
+            lines += post(n, f"{n} %{{http_code}} %{{time_total}}")
         self.config = tmp / f"curl{port}.cfg"
         self.config.write_text("\n".join(lines) + "\n")
 
