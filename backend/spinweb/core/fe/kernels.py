@@ -663,6 +663,35 @@ def switch_impulses_jit(
         force[b, 2] -= f * dz
 
 
+@njit(inline="always", nogil=True, cache=True)
+def hub_rate_jit(ctrl, t, dt, om, J, I_att, L_att, tau, prescribed, omega_0, arm_length, switched):
+    """Step 3 of :func:`advance_jit` (and of the threaded kernel, every thread alike): the hub's
+    rate ``w`` [rad/s] at the next half step and the torque [N m] of the step. The rigid body
+    (hub inertia ``J``, attached nodes' ``I_att`` [kg m^2] and ``L_att`` [kg m^2/s], the cables'
+    torque ``tau`` on them [N m]) turns by ``w dt`` with its angular momentum changed by
+    ``dt (tau + M)``. A prescribed rate (``prescribed``) gives ``w`` and the torque it takes;
+    else the law ``M = a + b omega`` (control_kernels) at the mid-step rate ``(om + w) / 2``,
+    ``M = M0 - cM w``, is solved with the body's chord rate ``sin(w dt) / dt`` by Newton's
+    method. ``switched``: the law's switch-off has happened. Returns ``(w, torque)``."""
+    rhs = J * om + L_att + dt * tau
+    if prescribed:
+        w = prescribed_rate_jit(ctrl, t + 0.5 * dt, omega_0)[0]
+        return w, (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
+    m_a, m_b = torque_terms_jit(ctrl, t, arm_length, switched)
+    cM = -0.5 * m_b
+    M0 = m_a + 0.5 * m_b * om
+    target = rhs + dt * M0
+    w = om
+    for _it in range(8):
+        g = J * w + I_att * math.sin(w * dt) / dt + dt * cM * w - target
+        gp = J + I_att * math.cos(w * dt) + dt * cM
+        dw = g / gp
+        w -= dw
+        if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
+            break
+    return w, M0 - cM * w
+
+
 @njit(nogil=True, cache=True)
 def advance_jit(
     x,
@@ -782,26 +811,9 @@ def advance_jit(
             d_cap += merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt)
             joining = False
         # 3. hub rate at the next half step
-        rhs = J * om + L_att + dt * tau
-        if prescribed:
-            w = prescribed_rate_jit(ctrl, t + 0.5 * dt, omega_0)[0]
-            torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
-        else:
-            # the law M = a + b omega (control_kernels) at the mid-step rate (om + w) / 2:
-            # M = M0 - cM w, implicit in w
-            m_a, m_b = torque_terms_jit(ctrl, t, arm_length, switched != 0.0)
-            cM = -0.5 * m_b
-            M0 = m_a + 0.5 * m_b * om
-            target = rhs + dt * M0
-            w = om
-            for _it in range(8):
-                g = J * w + I_att * math.sin(w * dt) / dt + dt * cM * w - target
-                gp = J + I_att * math.cos(w * dt) + dt * cM
-                dw = g / gp
-                w -= dw
-                if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
-                    break
-            torque = M0 - cM * w
+        w, torque = hub_rate_jit(
+            ctrl, t, dt, om, J, I_att, L_att, tau, prescribed, omega_0, arm_length, switched != 0.0
+        )
         I_prev = I_att
         alpha_body = (torque + tau) / (J + I_att)  # the body's acceleration by the forces
         wm = 0.5 * (om + w)

@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from .._numba import njit
-from ..control_kernels import prescribed_rate_jit, prescribes_rate_jit, torque_terms_jit
+from ..control_kernels import prescribes_rate_jit
 from .atomics import barrier_arrive_jit, barrier_jit, barrier_wait_jit
 from .element_kernels import (
     FAST,
@@ -73,6 +73,7 @@ from .kernels import (
     cable_forces_jit,
     contact_sums_damped_jit,
     contact_sums_jit,
+    hub_rate_jit,
     update_nodes_damped_jit,
     update_nodes_jit,
 )
@@ -391,24 +392,9 @@ def advance_part_jit(
                     d_cap += 0.5 * (B - dL * dL / (J + I_att))
             joining = False
         # 3. hub rate at the next half step (every thread alike: the same rate to the bit)
-        rhs = J * om + L_att + dt * tau
-        if prescribed:
-            w = prescribed_rate_jit(ctrl, t + 0.5 * dt, omega_0)[0]
-            torque = (J * w + I_att * math.sin(w * dt) / dt - rhs) / dt
-        else:
-            m_a, m_b = torque_terms_jit(ctrl, t, arm_length, switched != 0.0)
-            cM = -0.5 * m_b
-            M0 = m_a + 0.5 * m_b * om
-            target = rhs + dt * M0
-            w = om
-            for _it in range(8):
-                g = J * w + I_att * math.sin(w * dt) / dt + dt * cM * w - target
-                gp = J + I_att * math.cos(w * dt) + dt * cM
-                dw = g / gp
-                w -= dw
-                if abs(dw) <= 1e-15 * (abs(w) + 1e-300):
-                    break
-            torque = M0 - cM * w
+        w, torque = hub_rate_jit(
+            ctrl, t, dt, om, J, I_att, L_att, tau, prescribed, omega_0, arm_length, switched != 0.0
+        )
         I_prev = I_att
         alpha_body = (torque + tau) / (J + I_att)
         wm = 0.5 * (om + w)
