@@ -89,15 +89,7 @@ def paired(times: tuple[float, ...], steps: int, repeats: int) -> dict:
     (damping 0.05, mass damping 0.02 1/s, friction 0.3), interleaved, ``repeats`` times; the
     least ns per element-step of each (the one least disturbed on a shared machine)."""
     base = default_case(max(times) or 1.0)
-    states = {}
-    for T in times:
-        if T == 0.0:
-            pl = solver.plan(base)
-            m = pl.model
-            states[T] = (m.x, initial_velocity(m, pl.params.omega_0), m.flag, pl.params.omega_0)
-        else:
-            fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
-            states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
+    states = default_states(times)
     variants = {"bare": BARE, "example": EXAMPLE, "defaults": {}}
     plans = {k: solver.plan({**base, **v}) for k, v in variants.items()}
     best: dict[str, dict[str, float]] = {k: {} for k in variants}
@@ -160,16 +152,9 @@ def threads_paired(times: tuple[float, ...], steps: int, repeats: int, threads: 
 
     from spinweb.core.fe.parallel import ParallelStepper
 
-    base = default_case(max(times) or 1.0)
-    pl = solver.plan(base)
+    pl = solver.plan(default_case(max(times) or 1.0))
     m = pl.model
-    states = {}
-    for T in times:
-        if T == 0.0:
-            states[T] = (m.x, initial_velocity(m, pl.params.omega_0), m.flag, pl.params.omega_0)
-        else:
-            fs = run({**base, "simulation": {"t_end": T, "samples": int(T) + 1}}).final_state
-            states[T] = (fs["x"], fs["v"], fs["flag"], fs["omega"])
+    states = default_states(times)
 
     def kernel_args(T: float, state: tuple) -> tuple:
         st, hub, beta = _start_state(pl, *state)

@@ -168,17 +168,15 @@ def cable_forces_jit(x, v, elem, l0, kel, ez, use_ez, beta, force, fdprev, dt):
 
 
 @njit(nogil=True, cache=True)
-def merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt):
-    """Energy [J] lost when nodes join the rigid body (hub and attached nodes) this step: the
-    kinetic energy of the members' and the hub's rates about their common rate,
-    ``sum I_k (w_k - w_c)^2 / 2``, from sums about the body's own rate. A member that moved with
-    the body through the last update has the rate of its chord velocity, ``sin(om dt) / dt``,
-    and adds nothing (tied nodes are left out); the sums ``I_att``, ``L_att`` include the
-    joining nodes. Called only in steps where nodes join (exact for several at once)."""
+def merge_sum_jit(x, v, mass, flag, n, om, dt):
+    """The sum ``B = sum m d^2 / r^2`` [kg m^2/s^2] of :func:`merge_loss_jit` over the first
+    ``n`` nodes (the threaded kernel adds each thread's): ``d = (x x v)_z - r^2 sin(om dt)/dt``
+    of each member of the rigid body that is not moving with it (tied nodes, flag 2, and
+    free and sliding ones are left out)."""
     om_chord = math.sin(om * dt) / dt
     tol = MERGE_TOL * abs(om_chord)  # rate difference of a member that is only rounding
     B = 0.0
-    for i in range(x.shape[0]):
+    for i in range(n):
         fl = flag[i]
         if fl == 0 or fl == 2 or fl == 3:
             continue
@@ -186,8 +184,21 @@ def merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt):
         d = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0] - r2 * om_chord
         if abs(d) > tol * r2:
             B += mass[i] * d * d / r2
+    return B
+
+
+@njit(nogil=True, cache=True)
+def merge_loss_jit(x, v, mass, flag, J, I_att, L_att, om, dt):
+    """Energy [J] lost when nodes join the rigid body (hub and attached nodes) this step: the
+    kinetic energy of the members' and the hub's rates about their common rate,
+    ``sum I_k (w_k - w_c)^2 / 2``, from sums about the body's own rate. A member that moved with
+    the body through the last update has the rate of its chord velocity, ``sin(om dt) / dt``,
+    and adds nothing (tied nodes are left out); the sums ``I_att``, ``L_att`` include the
+    joining nodes. Called only in steps where nodes join (exact for several at once)."""
+    B = merge_sum_jit(x, v, mass, flag, x.shape[0], om, dt)
     if B <= 0.0:
         return 0.0
+    om_chord = math.sin(om * dt) / dt
     dL = L_att - I_att * om_chord
     return 0.5 * (B - dL * dL / (J + I_att))
 

@@ -69,11 +69,11 @@ from .kernels import (
     H_TORQUE,
     H_WORK,
     H_WORK_ABS,
-    MERGE_TOL,
     cable_forces_jit,
     contact_sums_damped_jit,
     contact_sums_jit,
     hub_rate_jit,
+    merge_sum_jit,
     update_nodes_damped_jit,
     update_nodes_jit,
 )
@@ -173,24 +173,6 @@ def shared_forces_jit(x, v, pe, pl0, pkel, pez, use_ez, beta, force, pfd, dt, si
                 diss = slack_dissipation_jit(dx, dy, dz, ux, uy, uz, p, dt, diss)
                 pfd[k] = 0.0
     return diss
-
-
-@njit(nogil=True, cache=True)
-def merge_sum_jit(x, v, mass, flag, n, om, dt):
-    """:func:`~spinweb.core.fe.kernels.merge_loss_jit`'s sum ``B = sum m d^2 / r^2`` [kg m^2/s^2]
-    over the first ``n`` nodes (the same arithmetic)."""
-    om_chord = math.sin(om * dt) / dt
-    tol = MERGE_TOL * abs(om_chord)
-    B = 0.0
-    for i in range(n):
-        fl = flag[i]
-        if fl == 0 or fl == 2 or fl == 3:
-            continue
-        r2 = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
-        d = x[i, 0] * v[i, 1] - x[i, 1] * v[i, 0] - r2 * om_chord
-        if abs(d) > tol * r2:
-            B += mass[i] * d * d / r2
-    return B
 
 
 @njit(nogil=True, cache=True)
